@@ -1,0 +1,41 @@
+"""User-facing errors: each carries a one-line message the CLI prints as `error: ...`."""
+
+from __future__ import annotations
+
+
+class GcsError(Exception):
+    """Base of every error the CLI reports without a traceback."""
+
+    exit_code = 2
+
+
+class FieldError(GcsError):
+    """The field file is malformed or inconsistent; `problems` holds one line per problem."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__("; ".join(self.problems))
+
+
+class OptionError(GcsError):
+    """A command-line or mission option has a bad value."""
+
+
+class PlanningError(GcsError):
+    """Planning cannot produce a safe route (unreachable checkpoint, grid too large, ...)."""
+
+
+class SafetyError(GcsError):
+    """The independent safety check found a violation: a bug, never written out."""
+
+    exit_code = 3
+
+
+class MissionFileError(GcsError):
+    """A .plan or .waypoints file cannot be read."""
+
+
+class VehicleError(GcsError):
+    """Talking to the vehicle failed (timeout, refused upload, verification mismatch)."""
+
+    exit_code = 4

@@ -1,0 +1,89 @@
+"""Pictures of fields and routes (matplotlib, headless)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from gcs_planner.grid import Grid
+from gcs_planner.scene import Scene
+
+
+def _polys(ax: Axes, geom, **style) -> None:
+    for part in getattr(geom, "geoms", [geom]):
+        if part.is_empty:
+            continue
+        x, y = part.exterior.xy
+        ax.fill(x, y, **style)
+
+
+def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: bool = True) -> None:
+    """Obstacles (raw filled, margin outlined), blocked cells, boundary, start/finish, checkpoints."""
+    if grid is not None:
+        rows, cols = grid.shape
+        extent = (grid.x0, grid.x0 + cols * grid.cell_m, grid.y0, grid.y0 + rows * grid.cell_m)
+        ax.imshow(
+            np.where(grid.blocked, 1.0, np.nan),
+            origin="lower",
+            extent=extent,
+            cmap="Greys",
+            vmin=0,
+            vmax=2.5,
+            interpolation="nearest",
+            zorder=0,
+        )
+    _polys(ax, scene.inflated, facecolor="none", edgecolor="tab:orange", linestyle="--", linewidth=0.8)
+    for poly in scene.obstacles:
+        _polys(ax, poly, facecolor="tab:green", alpha=0.55, edgecolor="darkgreen", linewidth=0.8)
+    if scene.boundary is not None:
+        x, y = scene.boundary.exterior.xy
+        ax.plot(x, y, color="black", linewidth=1.2)
+    pts = scene.points
+    bad = scene.unreachable
+    ax.scatter(pts[~bad, 0], pts[~bad, 1], s=14, color="tab:blue", zorder=3)
+    ax.scatter(pts[bad, 0], pts[bad, 1], s=22, color="tab:red", marker="x", zorder=3)
+    if label_points:
+        for (x, y), name in zip(pts, scene.names, strict=True):
+            ax.annotate(name, (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6)
+    ax.scatter([scene.start[0]], [scene.start[1]], s=70, marker="^", color="black", zorder=4, label="start")
+    if not scene.finish_is_start:
+        ax.scatter(
+            [scene.finish[0]], [scene.finish[1]], s=70, marker="s", color="black", zorder=4, label="finish"
+        )
+    ax.set_aspect("equal")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+
+
+def new_figure() -> tuple[Figure, Axes]:
+    fig, ax = plt.subplots(figsize=(9, 9), dpi=110)
+    return fig, ax
+
+
+def save(fig: Figure, path: Path) -> None:
+    """Write atomically so a failed run leaves no half-written picture."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.png")
+    fig.savefig(tmp, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def plot_field(scene: Scene, grid: Grid, path: Path) -> None:
+    fig, ax = new_figure()
+    draw_field(ax, scene, grid)
+    ax.set_title(
+        f"{len(scene.points)} checkpoints, {len(scene.obstacles)} obstacle polygons, "
+        f"grid {grid.shape[1]}x{grid.shape[0]} @ {grid.cell_m:g} m (red x: inside an obstacle)"
+    )
+    ax.legend(loc="upper right", fontsize=7)
+    save(fig, path)

@@ -1,0 +1,198 @@
+"""GeoRoute -> Mission: the MAVLink items each autopilot expects, in upload order.
+
+PX4 (as MAVSDK's mission_raw and QGC upload it): seq 0 is the first real item, NAV_TAKEOFF.
+  Waypoint yaw (param4) is NaN = "autopilot decides heading".
+ArduPilot: seq 0 is the home slot (NAV_WAYPOINT, frame GLOBAL 0, params 0, AMSL altitude), which
+  ArduPilot overwrites with its real home; QGC (MissionSettingsItem) and Mission Planner send it
+  the same way. NAV_TAKEOFF is at seq 1 with params 1-3 = 0 and param4 (yaw) NaN, as QGC writes
+  it. No NaN anywhere else: ArduPilot answers MAV_MISSION_INVALID_PARAM1.. for NaN in params 1-3
+  of nav items, so waypoint yaw is 0 there.
+Then (both): DO_CHANGE_SPEED (type 1 ground speed, speed, throttle -1), an optional gimbal pitch,
+fly-through waypoints at corners (hold 0), a stop waypoint (hold_s) and optional photo at every
+checkpoint, and the end action. Positional items use frame GLOBAL_RELATIVE_ALT (3) as QGC writes
+them; commands without a position use frame MISSION (2).
+"""
+
+from __future__ import annotations
+
+import math
+
+from gcs_planner.georoute import GeoRoute
+from gcs_planner.mission.items import (
+    CMD_DO_CHANGE_SPEED,
+    CMD_DO_DIGICAM_CONTROL,
+    CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+    CMD_DO_MOUNT_CONTROL,
+    CMD_IMAGE_START_CAPTURE,
+    CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    CMD_NAV_LAND,
+    CMD_NAV_LOITER_UNLIM,
+    CMD_NAV_RALLY_POINT,
+    CMD_NAV_RETURN_TO_LAUNCH,
+    CMD_NAV_TAKEOFF,
+    CMD_NAV_WAYPOINT,
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    FRAME_MISSION,
+    MISSION_TYPE_FENCE,
+    MISSION_TYPE_RALLY,
+    Dialect,
+    FencePolygon,
+    Mission,
+    MissionItem,
+    MissionOptions,
+    deg_to_e7,
+)
+
+NAN = math.nan
+MAV_MOUNT_MODE_MAVLINK_TARGETING = 2
+
+
+def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) -> Mission:
+    """The mission for `autopilot`; items are numbered and the first is marked current."""
+    if autopilot not in ("px4", "ardupilot"):
+        raise ValueError(f"autopilot must be px4 or ardupilot, got {autopilot!r}")
+    _check_route(route)
+    ardu = autopilot == "ardupilot"
+    yaw = 0.0 if ardu else NAN
+    alt = route.altitude_m
+    home = (route.home_lat, route.home_lon)
+    raw: list[dict[str, float | int]] = []
+
+    def nav(command: int, lat: float, lon: float, z: float, p1=0.0, p2=0.0, p3=0.0, p4=0.0) -> None:
+        raw.append(dict(frame=FRAME_GLOBAL_RELATIVE_ALT, command=command, x=lat, y=lon, z=z,
+                        param1=p1, param2=p2, param3=p3, param4=p4))  # fmt: skip
+
+    def do(command: int, p1=0.0, p2=0.0, p3=0.0, p4=0.0, x=0.0, y=0.0, z=0.0) -> None:
+        raw.append(dict(frame=FRAME_MISSION, command=command, x=x, y=y, z=z,
+                        param1=p1, param2=p2, param3=p3, param4=p4))  # fmt: skip
+
+    if ardu:
+        raw.append(dict(frame=FRAME_GLOBAL, command=CMD_NAV_WAYPOINT, x=home[0], y=home[1],
+                        z=route.home_amsl_m))  # fmt: skip
+    # Takeoff straight up at home: lat/lon must be real (int32 cannot hold "NaN = here").
+    nav(CMD_NAV_TAKEOFF, home[0], home[1], alt, 0.0, 0.0, 0.0, NAN)
+    do(CMD_DO_CHANGE_SPEED, 1.0, route.speed_m_s, -1.0, 0.0)
+    if options.gimbal_pitch_deg is not None:
+        if ardu:
+            do(CMD_DO_MOUNT_CONTROL, options.gimbal_pitch_deg, z=MAV_MOUNT_MODE_MAVLINK_TARGETING)
+        else:
+            do(CMD_DO_GIMBAL_MANAGER_PITCHYAW, options.gimbal_pitch_deg, 0.0, NAN, NAN)
+
+    last = len(route.path) - 1
+    finish_at_home = _same_point(route.path[last], home)
+    for i, (lat, lon) in enumerate(route.path):
+        visit = route.visit_at[i] >= 0
+        if i == 0 and not visit and _same_point((lat, lon), home):
+            continue  # the takeoff already stands here
+        # RTL flies straight home, so the finish needs no waypoint of its own when it is home.
+        end_skips = options.end == "loiter" or (options.end == "rtl" and finish_at_home)
+        if i == last and not visit and end_skips:
+            continue
+        if visit:
+            v = route.visits[route.visit_at[i]]  # the photo point itself, not a rounded copy
+            nav(CMD_NAV_WAYPOINT, v.lat, v.lon, alt, options.hold_s, options.acceptance_radius_m, 0.0, yaw)
+            if options.camera == "photo":
+                if ardu:
+                    do(CMD_DO_DIGICAM_CONTROL, x=1.0)  # param5 shoot = 1
+                else:
+                    do(CMD_IMAGE_START_CAPTURE, 0.0, 0.0, 1.0, 0.0)  # all cameras, 1 image
+        else:
+            nav(CMD_NAV_WAYPOINT, lat, lon, alt, 0.0, options.acceptance_radius_m, 0.0, yaw)
+
+    finish = route.path[last]
+    if options.end == "rtl":
+        do(CMD_NAV_RETURN_TO_LAUNCH)
+    elif options.end == "land":
+        nav(CMD_NAV_LAND, finish[0], finish[1], 0.0, 0.0, 0.0, 0.0, yaw)
+    else:
+        nav(CMD_NAV_LOITER_UNLIM, finish[0], finish[1], alt, 0.0, 0.0, 0.0, yaw)
+
+    items = tuple(
+        MissionItem(seq=seq, current=1 if seq == 0 else 0, autocontinue=1, **fields)  # type: ignore[arg-type]
+        for seq, fields in enumerate(raw)
+    )
+    fence: tuple[FencePolygon, ...] = ()
+    if options.fence:
+        polygons = []
+        if route.boundary is not None:
+            polygons.append(FencePolygon(True, tuple(route.boundary)))
+        polygons.extend(FencePolygon(False, tuple(ring)) for ring in route.obstacles)
+        fence = tuple(polygons)
+        for polygon in fence:
+            if len(polygon.vertices) < 3:
+                raise ValueError("a fence polygon needs at least 3 distinct vertices")
+    return Mission(
+        items=items,
+        dialect=autopilot,
+        home_lat=route.home_lat,
+        home_lon=route.home_lon,
+        home_amsl_m=route.home_amsl_m,
+        cruise_speed_m_s=route.speed_m_s,
+        fence=fence,
+    )
+
+
+def mission_items_fence(mission: Mission) -> tuple[MissionItem, ...]:
+    """FENCE-type items for upload: one per vertex, param1 = the polygon's vertex count.
+
+    current/autocontinue as MAVSDK's .plan importer sets them (first current, autocontinue 0).
+    """
+    items = []
+    for polygon in mission.fence:
+        command = CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
+        if not polygon.inclusion:
+            command = CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+        for lat, lon in polygon.vertices:
+            items.append(
+                dict(frame=FRAME_GLOBAL, command=command, param1=float(len(polygon.vertices)), x=lat, y=lon)
+            )
+    return tuple(
+        MissionItem(seq=seq, current=int(seq == 0), autocontinue=0, mission_type=MISSION_TYPE_FENCE, **f)
+        for seq, f in enumerate(items)
+    )
+
+
+def mission_items_rally(mission: Mission) -> tuple[MissionItem, ...]:
+    """RALLY-type items for upload (relative altitude, like MAVSDK's .plan importer)."""
+    return tuple(
+        MissionItem(
+            seq=seq,
+            frame=FRAME_GLOBAL_RELATIVE_ALT,
+            command=CMD_NAV_RALLY_POINT,
+            current=int(seq == 0),
+            autocontinue=0,
+            x=p.lat,
+            y=p.lon,
+            z=p.alt_m,
+            mission_type=MISSION_TYPE_RALLY,
+        )
+        for seq, p in enumerate(mission.rally)
+    )
+
+
+def _same_point(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    return deg_to_e7(a[0]) == deg_to_e7(b[0]) and deg_to_e7(a[1]) == deg_to_e7(b[1])
+
+
+def _check_route(route: GeoRoute) -> None:
+    """A malformed GeoRoute is a planner bug, not a user error: fail loudly."""
+    if not route.path:
+        raise ValueError("GeoRoute.path is empty")
+    if len(route.visit_at) != len(route.path):
+        raise ValueError("GeoRoute.visit_at must have one entry per path vertex")
+    if any(not -1 <= v < len(route.visits) for v in route.visit_at):
+        raise ValueError("GeoRoute.visit_at refers to a visit that does not exist")
+    if not (math.isfinite(route.altitude_m) and route.altitude_m > 0):
+        raise ValueError(f"GeoRoute.altitude_m must be > 0, got {route.altitude_m}")
+    if not (math.isfinite(route.speed_m_s) and route.speed_m_s > 0):
+        raise ValueError(f"GeoRoute.speed_m_s must be > 0, got {route.speed_m_s}")
+    for i, v in enumerate(route.visit_at):
+        if v >= 0:
+            visit = route.visits[v]
+            if abs(visit.lat - route.path[i][0]) > 1e-6 or abs(visit.lon - route.path[i][1]) > 1e-6:
+                raise ValueError(f"GeoRoute.path[{i}] is not at visit {visit.name!r}")
+    points = [*route.path, (route.home_lat, route.home_lon)]
+    if any(not (-90 <= lat <= 90 and -180 <= lon <= 180) for lat, lon in points):
+        raise ValueError("GeoRoute has a lat/lon outside the valid range")

@@ -1,0 +1,81 @@
+"""Write a route to disk in the format its extension names, atomically; load missions back.
+
+Atomic: the text is written to a temporary file in the target directory, flushed to disk, then
+renamed over the target, so an error never leaves a half-written mission for `upload` to fly.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from gcs_planner.errors import MissionFileError, OptionError
+from gcs_planner.georoute import GeoRoute
+from gcs_planner.mission.build import build_mission
+from gcs_planner.mission.items import Dialect, Mission, MissionOptions
+from gcs_planner.mission.kml import write_route_kml
+from gcs_planner.mission.qgc_plan import read_plan, write_plan
+from gcs_planner.mission.route_geojson import write_route_geojson
+from gcs_planner.mission.waypoints import read_waypoints, write_waypoints
+
+_Writer = Callable[[GeoRoute, MissionOptions, Dialect], str]
+_WRITERS: dict[str, _Writer] = {
+    ".plan": lambda r, o, a: write_plan(build_mission(r, o, a)),
+    ".waypoints": lambda r, o, a: write_waypoints(build_mission(r, o, a)),
+    ".geojson": lambda r, o, a: write_route_geojson(r),
+    ".kml": lambda r, o, a: write_route_kml(r),
+}
+EXPORT_FORMATS = tuple(_WRITERS)
+MISSION_FORMATS = (".plan", ".waypoints")
+
+
+def export_mission(route: GeoRoute, path: Path, options: MissionOptions, autopilot: Dialect) -> Path:
+    """Write `route` to `path` (.plan, .waypoints, .geojson or .kml) and return the path."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    writer = _WRITERS.get(suffix)
+    if writer is None:
+        raise OptionError(
+            f"cannot export to {suffix or 'a file without extension'!r} ({path.name}); "
+            f"supported: {', '.join(EXPORT_FORMATS)}"
+        )
+    if not path.parent.is_dir():
+        raise OptionError(f"output directory {str(path.parent)!r} does not exist")
+    text = writer(route, options, autopilot)  # build fully before touching the disk
+    write_atomic(path, text)
+    return path
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Replace `path` with `text` (UTF-8, "\\n" newlines) or leave it untouched."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_mission_file(path: Path, autopilot: Dialect | None = None) -> Mission:
+    """Read a .plan (dialect from its firmwareType) or .waypoints (for `autopilot`, default ArduPilot)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in MISSION_FORMATS:
+        supported = ", ".join(MISSION_FORMATS)
+        raise OptionError(f"cannot load a mission from {path.name!r}; supported: {supported}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionFileError(f"cannot read {path}: {exc}") from None
+    if suffix == ".waypoints":
+        return read_waypoints(text, autopilot or "ardupilot")
+    mission = read_plan(text)
+    if autopilot is not None and mission.dialect != autopilot:
+        raise MissionFileError(f"{path.name} is a {mission.dialect} plan, not for {autopilot}")
+    return mission

@@ -1,0 +1,52 @@
+"""The route as GeoJSON (RFC 7946: [lon, lat] order), for maps and for checking relocations.
+
+One LineString feature (`role = "route"`) with the whole path, then one Point per visit in visiting
+order (`role = "visit"`) carrying what the coverage-aware relocation did to it.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from gcs_planner.georoute import GeoRoute
+
+
+def route_geojson(route: GeoRoute) -> dict[str, Any]:
+    """The FeatureCollection as plain data."""
+    features: list[dict[str, Any]] = [
+        {
+            "type": "Feature",
+            "geometry": {"type": "LineString", "coordinates": [[lon, lat] for lat, lon in route.path]},
+            "properties": {
+                "role": "route",
+                "altitude_m": route.altitude_m,
+                "speed_m_s": route.speed_m_s,
+                "home": [route.home_lon, route.home_lat],
+                "finish_is_start": route.finish_is_start,
+            },
+        }
+    ]
+    for visit in sorted(route.visits, key=lambda v: v.order):
+        props: dict[str, Any] = {
+            "role": "visit",
+            "order": visit.order,
+            "name": visit.name,
+            "relocated": visit.relocated,
+            "offset_m": visit.offset_m,
+            "coverage_loss_pct": visit.coverage_loss_pct,
+        }
+        if visit.relocated and visit.original_lat is not None and visit.original_lon is not None:
+            props["original"] = [visit.original_lon, visit.original_lat]
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": [visit.lon, visit.lat]},
+                "properties": props,
+            }
+        )
+    return {"type": "FeatureCollection", "features": features}
+
+
+def write_route_geojson(route: GeoRoute) -> str:
+    return json.dumps(route_geojson(route), indent=2, allow_nan=False, ensure_ascii=False) + "\n"

@@ -1,0 +1,218 @@
+"""Flight model, mission execution, personality rules and link faults (raw pymavlink)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+from sitl_testkit import HOME, Gcs, free_port, offset, upload
+
+from sitl import SimConfig, SimVehicle
+from sitl.flight_model import FlightModel, Limits, Setpoint
+from sitl.personality import Mode
+
+REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+WP = mav.MAV_CMD_NAV_WAYPOINT
+TAKEOFF = mav.MAV_CMD_NAV_TAKEOFF
+
+
+def _fly(model: FlightModel, sp: Setpoint, seconds: float) -> None:
+    for _ in range(round(seconds / 0.05)):
+        model.step(0.05, sp, True)
+
+
+def test_flight_model_limits_and_wind():
+    m = FlightModel(Limits(max_speed_h=12, accel_h=3, climb=3, descent=1.5))
+    _fly(m, Setpoint(0, 0, 10, 5), 1.0)
+    assert 2.5 < m.state.vu <= 3.0  # climb-rate limited
+    _fly(m, Setpoint(0, 0, 10, 5), 10)
+    assert abs(m.state.u - 10) < 0.05 and m.state.vu == 0
+    _fly(m, Setpoint(0, 1000, 10, 5), 0.5)
+    assert m.state.ground_speed <= 1.5 + 1e-6  # acceleration limit: 3 m/s² * 0.5 s
+    _fly(m, Setpoint(0, 1000, 10, 5), 5)
+    assert abs(m.state.ground_speed - 5) < 1e-6 and abs(m.state.yaw) < 0.01  # heading north
+    _fly(m, Setpoint(0, 0, 10, 5), 60)
+    assert math.hypot(m.state.e, m.state.n) < 0.1
+    # 10 m/s headwind with a 12 m/s airspeed limit: only 2 m/s over the ground.
+    w = FlightModel(Limits(max_speed_h=12), wind_en=(0.0, -10.0))
+    _fly(w, Setpoint(0, 0, 10, 5), 5)
+    _fly(w, Setpoint(0, 1000, 10, 8), 10)
+    assert abs(w.state.vn - 2.0) < 0.05 and abs(w.airspeed() - 12.0) < 0.05
+    assert abs(w.state.e) < 0.01  # cross-track held
+
+
+def _arm_and_start(gcs: Gcs) -> None:
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
+    assert gcs.command(mav.MAV_CMD_MISSION_START, 0, 0).result == mav.MAV_RESULT_ACCEPTED
+
+
+def _wait(pred, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_px4_mission_hold_speed_do_items_then_loiter(sim):
+    v, gcs = sim(speedup=20)
+    items = [
+        (REL, TAKEOFF, 0, 0, 0, math.nan, *HOME[:2], 10),
+        (REL, mav.MAV_CMD_DO_CHANGE_SPEED, 1, 10, -1, 0, 0, 0, 0),
+        (REL, WP, 4.0, 0, 0, 0, *offset(100, 0), 10),  # hold 4 s
+        (REL, mav.MAV_CMD_IMAGE_START_CAPTURE, 0, 2, 0, 0, 0, 0, 0),
+        (REL, WP, 0, 5.0, 0, 0, *offset(100, 100), 20),
+    ]
+    assert upload(gcs, items).type == mav.MAV_MISSION_ACCEPTED
+    t_start = v.autopilot.t
+    _arm_and_start(gcs)
+    reached = []
+    while len(reached) < 5:
+        m = gcs.recv("MISSION_ITEM_REACHED", 10.0)
+        assert m is not None, v.log_lines[-10:]
+        reached.append((m.seq, v.autopilot.t - t_start))
+    assert [s for s, _ in reached] == [0, 1, 2, 3, 4]
+    # 100 m at 10 m/s (DO_CHANGE_SPEED) plus 4 s hold; at PX4's default 5 m/s it would be >20 s.
+    leg = reached[2][1] - reached[1][1]
+    assert 14.0 < leg < 19.0, leg
+    cur = gcs.recv("MISSION_CURRENT", 3.0, cond=lambda m: m.mission_state == mav.MISSION_STATE_COMPLETE)
+    assert cur.seq == 4 and cur.total == 5
+    time.sleep(0.3)
+    ap = v.autopilot
+    assert ap.armed and ap.mode == Mode.MISSION and not ap.model.state.on_ground  # loiters at the end
+    assert abs(ap.model.state.u - 20) < 0.5
+    ext = gcs.recv("EXTENDED_SYS_STATE")
+    assert ext.landed_state == mav.MAV_LANDED_STATE_IN_AIR
+    # RTL by command, then auto-disarm on the ground at home.
+    assert gcs.command(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH).result == mav.MAV_RESULT_ACCEPTED
+    assert gcs.recv("HEARTBEAT", 3.0, cond=lambda m: m.custom_mode == (4 << 16) | (5 << 24)) is not None
+    assert _wait(lambda: not ap.armed, 15.0), v.log_lines[-10:]
+    s = ap.model.state
+    assert s.on_ground and math.hypot(s.e, s.n) < 1.0
+
+
+def test_px4_rtl_item_lands_and_disarms(sim):
+    v, gcs = sim(speedup=20)
+    items = [
+        (REL, WP, 0, 0, 0, 0, *offset(30, 0), 8),  # no takeoff item: PX4 climbs first
+        (REL, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0),
+    ]
+    upload(gcs, items)
+    _arm_and_start(gcs)
+    assert _wait(lambda: not v.autopilot.armed, 15.0), v.log_lines[-10:]
+    assert "reached 1" in v.autopilot.events and v.autopilot.model.state.on_ground
+    assert "Disarmed by landing" in v.autopilot.events
+
+
+def test_ardupilot_rules(sim):
+    v, gcs = sim(autopilot="ardupilot", speedup=1, prearm_s=0.5)
+    gcs.mav.request_data_stream_send(1, 1, mav.MAV_DATA_STREAM_EXTENDED_STATUS, 4, 1)
+    ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack.result == mav.MAV_RESULT_FAILED
+    assert "PreArm: EKF attitude is bad" in v.autopilot.events
+    sys_status = gcs.recv("SYS_STATUS")
+    assert not sys_status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK
+    assert gcs.recv(
+        "SYS_STATUS", 3.0, cond=lambda m: m.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK
+    )
+    assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 17).result == mav.MAV_RESULT_ACCEPTED  # BRAKE
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_FAILED
+    assert "Arm: BRAKE mode not armable" in v.autopilot.events
+    hb = gcs.recv("HEARTBEAT", cond=lambda m: m.custom_mode == 17)
+    assert hb.autopilot == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
+    # AUTO on the ground with a mission that does not start with a takeoff is refused.
+    dummy = (REL, WP, 0, 0, 0, 0, 0.0, 0.0, 0.0)
+    upload(gcs, [dummy, (REL, WP, 0, 0, 0, 0, *offset(20, 0), 10)])
+    assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4).result == mav.MAV_RESULT_ACCEPTED  # GUIDED
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
+    assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 3).result == mav.MAV_RESULT_FAILED
+    assert "Auto: Missing Takeoff Cmd" in v.autopilot.events
+    # GUIDED takeoff by command (param7 = relative altitude).
+    assert gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5).result == mav.MAV_RESULT_ACCEPTED
+    assert _wait(lambda: v.autopilot.model.state.u > 4.5, 8.0)
+
+
+def test_ardupilot_mission_auto_during_rtl_and_seq_back_to_zero(sim):
+    v, gcs = sim(autopilot="ardupilot", speedup=20)
+    gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_MISSION_CURRENT, 200_000)
+    items = [
+        (REL, WP, 0, 0, 0, 0, 0.0, 0.0, 0.0),
+        (REL, TAKEOFF, 0, 0, 0, math.nan, 0.0, 0.0, 10),
+        (REL, WP, 0, 0, 0, 0, *offset(40, 0), 10),
+        (REL, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0),
+    ]
+    upload(gcs, items)
+    assert _wait(lambda: v.autopilot.prearm_ok(), 3.0)
+    _arm_and_start(gcs)
+    assert gcs.recv("MISSION_CURRENT", 10.0, cond=lambda m: m.seq == 3) is not None
+    hb = gcs.recv("HEARTBEAT")
+    assert hb.custom_mode == 3  # still AUTO while executing the RTL item
+    assert _wait(lambda: not v.autopilot.armed, 15.0), v.log_lines[-10:]
+    assert gcs.recv("MISSION_CURRENT", 3.0, cond=lambda m: m.seq == 0) is not None
+
+
+def test_link_drop_silences_both_directions_then_resumes(sim):
+    v, gcs = sim(drop_at_s=0.8, drop_for_s=1.5)
+    time.sleep(max(0.0, 0.85 - v.link.elapsed()))
+    gcs.drain(0.1)
+    assert gcs.drain(1.2) == []  # nothing gets through during the blackout
+    ack_during = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=0.2)
+    assert ack_during is None
+    assert gcs.recv("HEARTBEAT", 3.0) is not None
+    assert v.link.stats.dropped_in >= 1
+
+
+def test_loss_is_seeded_and_roughly_right(sim):
+    v, gcs = sim(loss_pct=50, seed=3)
+    n_hb = sum(m.get_type() == "GLOBAL_POSITION_INT" for m in gcs.drain(2.0))
+    assert 5 <= n_hb <= 15  # 10 Hz, half lost
+    assert v.link.stats.dropped_out > 0
+
+
+def test_gps_noise_seeded(sim):
+    lats = []
+    for _ in range(2):
+        _v, gcs = sim(gps_noise_m=3.0, seed=42)
+        pos = [gcs.recv("GLOBAL_POSITION_INT") for _ in range(5)]
+        lats.append([p.lat for p in pos])
+        spread = max(abs(p.lat - round(HOME[0] * 1e7)) for p in pos) * 1e-7 * 111_111
+        assert 0.1 < spread < 15.0
+    # Same seed, same error sequence (samples differ in time, so compare the first only loosely).
+    assert abs(lats[0][0] - lats[1][0]) < 5
+
+
+def test_tcp_server_transport():
+    port = free_port(kind=1)
+    v = SimVehicle(SimConfig(tcp_server=port, autopilot="ardupilot")).start()
+    try:
+        gcs = Gcs(f"tcp:127.0.0.1:{port}")
+        assert gcs.recv("HEARTBEAT", 3.0).autopilot == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
+        assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION).result == 0
+        home = gcs.recv("HOME_POSITION", 3.0)
+        assert home.latitude == round(v.config.home[0] * 1e7)
+        gcs.close()
+    finally:
+        v.stop()
+
+
+def test_latency_delays_round_trip(sim):
+    _, gcs = sim(latency_ms=150)
+    t0 = time.monotonic()
+    ack = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
+    assert ack is not None and time.monotonic() - t0 >= 0.29
+
+
+def test_real_sitl_helpers_fail_clearly(monkeypatch, tmp_path):
+    import pytest
+
+    from sitl import real
+
+    monkeypatch.delenv("ARDUPILOT_SITL_BIN", raising=False)
+    monkeypatch.delenv("PX4_SITL_BIN", raising=False)
+    with pytest.raises(real.RealSitlError, match="ARDUPILOT_SITL_BIN is not set"):
+        real.start_ardupilot(HOME)
+    monkeypatch.setenv("PX4_SITL_BIN", str(tmp_path / "missing" / "px4"))
+    with pytest.raises(real.RealSitlError, match="does not exist"):
+        real.start_px4(HOME)

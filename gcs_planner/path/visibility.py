@@ -1,0 +1,154 @@
+"""Exact any-angle planner: shortest paths on the visibility graph of the inflated obstacles.
+
+In a polygonal free space a shortest path bends only at convex obstacle corners (and reflex
+boundary corners). Those corners, pushed 1 mm into free space so that edges along a polygon do not
+touch it, plus the query points are the nodes; an edge joins two nodes when it is tangent at both
+ends (no shortest path turns elsewhere, which prunes most pairs cheaply) and exactly clear. Used as
+a planner and as the reference the grid planner is measured against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.polygon import orient
+
+from gcs_planner.path.clearance import Clearance
+
+PUSH_M = 1e-3
+
+
+@dataclass(frozen=True)
+class Corners:
+    """Candidate bend nodes: pushed positions and the original corner with its ring neighbours."""
+
+    xy: np.ndarray  # (v, 2) pushed into free space
+    at: np.ndarray  # (v, 2) the polygon corner
+    prev: np.ndarray
+    next: np.ndarray
+
+
+def _ring_corners(coords: np.ndarray, want_left_turn: bool, push_left: bool) -> tuple[np.ndarray, ...]:
+    ring = coords[:-1]
+    if len(ring) < 3:
+        return (np.zeros((0, 2)),) * 4
+    prv = np.roll(ring, 1, axis=0)
+    nxt = np.roll(ring, -1, axis=0)
+    d1 = ring - prv
+    d2 = nxt - ring
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    keep = cross > 1e-12 if want_left_turn else cross < -1e-12
+    d1 = d1 / np.maximum(np.hypot(*d1.T), 1e-12)[:, None]
+    d2 = d2 / np.maximum(np.hypot(*d2.T), 1e-12)[:, None]
+    sign = 1.0 if push_left else -1.0
+    n1 = sign * np.column_stack([-d1[:, 1], d1[:, 0]])
+    n2 = sign * np.column_stack([-d2[:, 1], d2[:, 0]])
+    bis = n1 + n2
+    bis /= np.maximum(np.hypot(*bis.T), 1e-12)[:, None]
+    cosv = np.maximum(np.einsum("ij,ij->i", bis, n1), 0.2)
+    pushed = ring + bis * (PUSH_M / cosv)[:, None]
+    return pushed[keep], ring[keep], prv[keep], nxt[keep]
+
+
+def corners(inflated: Polygon | MultiPolygon, boundary: Polygon | None, clear: Clearance) -> Corners:
+    """Convex obstacle corners (left turns with the obstacle on the left) and reflex boundary corners."""
+    out: list[tuple[np.ndarray, ...]] = []
+    parts = [] if inflated.is_empty else list(getattr(inflated, "geoms", [inflated]))
+    for part in parts:
+        p = orient(part, 1.0)  # interior on the left of every ring
+        for ring in [p.exterior, *p.interiors]:
+            out.append(_ring_corners(np.asarray(ring.coords), want_left_turn=True, push_left=False))
+    if boundary is not None:
+        p = orient(boundary, 1.0)
+        for ring in [p.exterior, *p.interiors]:
+            out.append(_ring_corners(np.asarray(ring.coords), want_left_turn=False, push_left=True))
+    if not out:
+        z = np.zeros((0, 2))
+        return Corners(z, z, z, z)
+    xy, at, prv, nxt = (np.vstack([o[k] for o in out]) for k in range(4))
+    ok = clear.points_free(xy) if len(xy) else np.zeros(0, dtype=bool)
+    return Corners(xy[ok], at[ok], prv[ok], nxt[ok])
+
+
+def _tangent(c: Corners, idx: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """The line from corner idx towards `other` keeps both ring neighbours on one side."""
+    d = other - c.at[idx]
+    p = c.prev[idx] - c.at[idx]
+    n = c.next[idx] - c.at[idx]
+    s1 = d[:, 0] * p[:, 1] - d[:, 1] * p[:, 0]
+    s2 = d[:, 0] * n[:, 1] - d[:, 1] * n[:, 0]
+    return s1 * s2 >= -1e-12
+
+
+@dataclass(frozen=True)
+class VisibilityGraph:
+    corners: Corners
+    edges: tuple[np.ndarray, np.ndarray, np.ndarray]  # corner-corner (i, j, length)
+    clear: Clearance
+
+
+def build_graph(
+    clear: Clearance, inflated: Polygon | MultiPolygon, boundary: Polygon | None
+) -> VisibilityGraph:
+    c = corners(inflated, boundary, clear)
+    v = len(c.xy)
+    iu, ju = np.triu_indices(v, k=1)
+    ok = _tangent(c, iu, c.at[ju]) & _tangent(c, ju, c.at[iu])
+    iu, ju = iu[ok], ju[ok]
+    vis = clear.segments_clear(c.xy[iu], c.xy[ju]) if len(iu) else np.zeros(0, dtype=bool)
+    iu, ju = iu[vis], ju[vis]
+    return VisibilityGraph(c, (iu, ju, np.hypot(*(c.xy[iu] - c.xy[ju]).T)), clear)
+
+
+@dataclass(frozen=True)
+class VisibilityPaths:
+    """Shortest paths between query points; `dist[i, j]` metres, inf if unreachable."""
+
+    points: np.ndarray
+    dist: np.ndarray
+    pred: np.ndarray  # (m, v + m) scipy predecessors from each query point
+    nodes: np.ndarray  # (v + m, 2) corners then query points
+
+    def path(self, i: int, j: int) -> np.ndarray | None:
+        if not np.isfinite(self.dist[i, j]):
+            return None
+        v0 = len(self.nodes) - len(self.points)
+        k = v0 + j
+        seq = [k]
+        while k != v0 + i:
+            k = int(self.pred[i, k])
+            seq.append(k)
+        return self.nodes[seq[::-1]]
+
+
+def shortest_paths(vg: VisibilityGraph, points: np.ndarray) -> VisibilityPaths:
+    """All-pairs shortest paths between `points` (assumed free) through the corner graph."""
+    pts = np.asarray(points, dtype=np.float64)
+    m, v = len(pts), len(vg.corners.xy)
+    c = vg.corners
+    rows, cols, w = [vg.edges[0]], [vg.edges[1]], [vg.edges[2]]
+    if v:
+        pi, ci = np.divmod(np.arange(m * v), v)
+        ok = _tangent(c, ci, pts[pi])
+        pi, ci = pi[ok], ci[ok]
+        vis = vg.clear.segments_clear(pts[pi], c.xy[ci])
+        pi, ci = pi[vis], ci[vis]
+        rows.append(v + pi)
+        cols.append(ci)
+        w.append(np.hypot(*(pts[pi] - c.xy[ci]).T))
+    iu, ju = np.triu_indices(m, k=1)
+    vis = vg.clear.segments_clear(pts[iu], pts[ju]) if len(iu) else np.zeros(0, dtype=bool)
+    rows.append(v + iu[vis])
+    cols.append(v + ju[vis])
+    w.append(np.maximum(np.hypot(*(pts[iu[vis]] - pts[ju[vis]]).T), 1e-12))
+    n = v + m
+    g = sp.coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+    dist, pred = dijkstra(g, directed=False, indices=v + np.arange(m), return_predecessors=True)
+    d = dist[:, v:]
+    same = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) == 0
+    d[same] = 0.0
+    return VisibilityPaths(pts, d, pred, np.vstack([c.xy, pts]))

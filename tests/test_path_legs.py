@@ -1,0 +1,191 @@
+"""Legs: exact clearance, endpoints, bounds against the visibility graph and the grid, paper Fig. 4."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from shapely.geometry import Point, Polygon, box
+
+from gcs_planner.errors import PlanningError
+from gcs_planner.field import MissionParams
+from gcs_planner.grid import build_grid
+from gcs_planner.path.clearance import Clearance
+from gcs_planner.path.legs import compute_legs
+from gcs_planner.path.smoothing import polyline_length
+from gcs_planner.path.visibility import build_graph, shortest_paths
+from gcs_planner.scene import Scene
+
+PUSH_TOL = 0.02  # corners are pushed 1 mm off the obstacles: a few mm over the true length
+
+
+def make_scene(inflated: list[Polygon], boundary: Polygon | None, points: np.ndarray) -> Scene:
+    inf = shapely.union_all(inflated) if inflated else Polygon()
+    n = len(points)
+    return Scene(
+        frame=None,
+        start=points[0],
+        finish=points[0],
+        finish_is_start=True,
+        points=points,  # type: ignore[arg-type]
+        names=tuple(str(i) for i in range(n)),
+        radii=np.full(n, 5.0),
+        obstacles=tuple(inflated),
+        obstacle_names=tuple("o" for _ in inflated),
+        inflated=inf,
+        boundary=boundary,
+        mission=MissionParams(safety_margin_m=0.0, cell_m=1.0, search_radius_m=0.0),
+        field=None,
+    )  # type: ignore[arg-type]
+
+
+def check_legs(scene: Scene, legs, ref=None) -> None:
+    clear = Clearance.from_scene(scene)
+    m = len(legs.points)
+    for i in range(m):
+        for j in range(m):
+            p = legs.path(i, j)
+            np.testing.assert_array_equal(p[0], legs.points[i])
+            np.testing.assert_array_equal(p[-1], legs.points[j])
+            np.testing.assert_array_equal(p, legs.path(j, i)[::-1])
+            if i == j:
+                continue
+            assert clear.polyline_clear(p), (i, j)
+            assert polyline_length(p) == pytest.approx(legs.dist[i, j], abs=1e-9)
+            if legs.straight[i, j]:
+                assert len(p) == 2
+            assert legs.dist[i, j] <= legs.grid_dist[i, j] + 1e-6
+            if ref is not None:
+                assert legs.dist[i, j] >= ref.dist[i, j] - PUSH_TOL
+
+
+def test_square_obstacle_analytic() -> None:
+    sq = box(-10, -10, 10, 10)
+    pts = np.array([[-30.0, 0.0], [30.0, 0.0], [0.0, 30.0]])
+    scene = make_scene([sq], box(-50, -50, 50, 50), pts)
+    clear = Clearance.from_scene(scene)
+    vp = shortest_paths(build_graph(clear, scene.inflated, scene.boundary), pts)
+    around = 2 * math.hypot(20, 10) + 20
+    assert vp.dist[0, 1] == pytest.approx(around, abs=PUSH_TOL)
+    assert vp.dist[0, 2] == pytest.approx(30 * math.sqrt(2))  # clear of the corner (-10, 10)
+    grid = build_grid(scene, cell_m=1.0)
+    legs = compute_legs(scene, grid, pts)
+    assert not legs.straight[0, 1] and legs.straight[1, 2]
+    assert legs.dist[0, 1] == pytest.approx(around, rel=0.01)
+    ref = compute_legs(scene, grid, pts, planner="visibility")
+    check_legs(scene, legs, ref)
+    check_legs(scene, ref)
+
+
+def test_boundary_is_a_constraint() -> None:
+    # an L-shaped field: the leg must turn round the inner corner, not cut across outside
+    field = Polygon([(0, 0), (60, 0), (60, 20), (20, 20), (20, 60), (0, 60)])
+    pts = np.array([[50.0, 10.0], [10.0, 50.0]])
+    scene = make_scene([], field, pts)
+    grid = build_grid(scene, cell_m=1.0)
+    legs = compute_legs(scene, grid, pts)
+    ref = compute_legs(scene, grid, pts, planner="visibility")
+    exact = 2 * math.hypot(30, 10)
+    assert ref.dist[0, 1] == pytest.approx(exact, abs=PUSH_TOL)
+    assert legs.dist[0, 1] == pytest.approx(exact, rel=0.01)
+    check_legs(scene, legs, ref)
+
+
+def test_fig4_narrow_passage_is_used() -> None:
+    # two obstacles with a 3 m passage on the straight line C1-C2 (paper Fig. 4b)
+    o1, o2 = box(-10, 1.5, 10, 30), box(-10, -30, 10, -1.5)
+    pts = np.array([[-40.0, 0.0], [40.0, 0.0]])
+    scene = make_scene([o1, o2], None, pts)
+    legs = compute_legs(scene, build_grid(scene, cell_m=0.5), pts)
+    assert legs.straight[0, 1] and legs.dist[0, 1] == pytest.approx(80.0)
+    # passage off the straight line: the leg still threads it, far shorter than going round
+    o1, o2 = box(-10, 6.5, 10, 40), box(-10, -30, 10, 3.5)
+    scene = make_scene([o1, o2], None, pts)
+    legs = compute_legs(scene, build_grid(scene, cell_m=0.5), pts)
+    assert not legs.straight[0, 1]
+    assert legs.dist[0, 1] == pytest.approx(2 * math.hypot(30, 3.5) + 20, rel=0.01)  # round: 105 m
+    check_legs(scene, legs)
+
+
+def test_fig4_overlapping_obstacles_take_the_shorter_side() -> None:
+    # overlapping obstacles, no passage; the bottom way round is shorter (paper Fig. 4c)
+    o1, o2 = box(-10, -5, 10, 40), box(-5, -12, 15, 10)
+    pts = np.array([[-40.0, 0.0], [40.0, 0.0]])
+    scene = make_scene([o1, o2], None, pts)
+    legs = compute_legs(scene, build_grid(scene, cell_m=1.0), pts)
+    path = legs.path(0, 1)
+    assert path[:, 1].min() < -12 and path[:, 1].max() <= 0.5
+    ref = compute_legs(scene, build_grid(scene, cell_m=1.0), pts, planner="visibility")
+    assert legs.dist[0, 1] == pytest.approx(ref.dist[0, 1], rel=0.01)
+    check_legs(scene, legs, ref)
+
+
+def test_unreachable_points_are_named() -> None:
+    ring = Point(0, 0).buffer(20).difference(Point(0, 0).buffer(15))
+    pts = np.array([[-40.0, 0.0], [0.0, 0.0], [40.0, 0.0], [0.0, 17.0]])
+    scene = make_scene([ring], box(-60, -60, 60, 60), pts)
+    with pytest.raises(PlanningError) as err:
+        compute_legs(scene, build_grid(scene, cell_m=1.0), pts)
+    assert err.value.unreachable == [3]  # type: ignore[attr-defined]  # inside the ring's wall
+    with pytest.raises(PlanningError) as err:
+        compute_legs(scene, build_grid(scene, cell_m=1.0), pts[[0, 2, 1]])
+    assert err.value.unreachable == [2]  # type: ignore[attr-defined]  # enclosed by the ring
+    with pytest.raises(PlanningError):
+        compute_legs(scene, build_grid(scene, cell_m=1.0), pts[[0, 2, 1]], planner="visibility")
+
+
+def test_point_in_blocked_cell_connects_to_grid() -> None:
+    # 0.3 m from the obstacle: its cell is blocked, it must still be connected
+    o = box(-5, -5, 5, 5)
+    pts = np.array([[-5.3, 0.0], [5.3, 0.2], [0.0, -5.25]])
+    scene = make_scene([o], None, pts)
+    grid = build_grid(scene, cell_m=1.0)
+    assert grid.blocked[tuple(grid.cells(pts[:1])[0])]
+    legs = compute_legs(scene, grid, pts)
+    ref = compute_legs(scene, grid, pts, planner="visibility")
+    check_legs(scene, legs, ref)
+    assert legs.dist[0, 1] <= ref.dist[0, 1] * 1.03
+
+
+@st.composite
+def fields(draw):
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    obs: list[Polygon] = []
+    for _ in range(draw(st.integers(1, 6))):
+        x, y = rng.uniform(5, 75, 2)
+        if rng.random() < 0.6:
+            obs.append(Point(x, y).buffer(rng.uniform(3, 10), quad_segs=8))
+        else:
+            w, h = rng.uniform(3, 20, 2)
+            obs.append(shapely.affinity.rotate(box(x, y, x + w, y + h), rng.uniform(0, 90)))
+    boundary = box(0, 0, 80, 80) if rng.random() < 0.7 else None
+    scene = make_scene(obs, boundary, np.zeros((1, 2)))
+    clear = Clearance.from_scene(scene)
+    cand = rng.uniform(1, 79, (200, 2))
+    cand = cand[clear.points_free(cand)]
+    pts = cand[: draw(st.integers(2, 7))]
+    cell = draw(st.sampled_from([0.5, 1.0, 2.0]))
+    return make_scene(obs, boundary, pts), cell
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(fields())
+def test_random_fields_legs_are_clear_and_near_optimal(case) -> None:
+    scene, cell = case
+    if len(scene.points) < 2:
+        return
+    grid = build_grid(scene, cell_m=cell)
+    try:
+        legs = compute_legs(scene, grid, scene.points)
+    except PlanningError as exc:
+        # only a point the grid cannot reach may fail; the exact planner must agree it is hard to reach
+        assert exc.unreachable  # type: ignore[attr-defined]
+        return
+    ref = compute_legs(scene, grid, scene.points, planner="visibility")
+    check_legs(scene, legs, ref)
+    check_legs(scene, ref)

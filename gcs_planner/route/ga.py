@@ -1,0 +1,283 @@
+"""Memetic GA: the paper's group-elitist GA whose mutated offspring are repaired by 2-opt/Or-opt.
+
+Each generation splits the population into random groups; a group's best survives unchanged and the
+rest are replaced by its children (swap, flip, slide, double bridge, or an order-preserving
+single-point crossover with another member).  Local search then runs only around the changed edges,
+so the mutations act as the kicks of an iterated local search and the population is its driver.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numba import njit
+
+from gcs_planner.route.exact import brute_force
+from gcs_planner.route.local_search import local_search, neighbour_lists, tour_length
+from gcs_planner.route.matrix_check import checked_matrix
+from gcs_planner.route.operators import BRIDGE, N_OPERATORS, mutate, order_crossover
+from gcs_planner.route.options import Route, RouteOptions
+
+CHUNK_SECONDS = 0.05
+NN_NOISE = 0.1
+
+
+@njit(inline="always")
+def _nn_tour(dist, start, finish, noise, tour, pos, used):
+    """Randomised nearest neighbour from the start; an open path keeps its finish for last."""
+    n = dist.shape[0]
+    used[:] = False
+    cur = start
+    used[cur] = True
+    tour[0] = cur
+    last = n
+    if finish >= 0:
+        used[finish] = True
+        tour[n - 1] = finish
+        last = n - 1
+    for step in range(1, last):
+        best = -1
+        second = -1
+        for j in range(n):
+            if used[j]:
+                continue
+            if best < 0 or dist[cur, j] < dist[cur, best]:
+                second = best
+                best = j
+            elif second < 0 or dist[cur, j] < dist[cur, second]:
+                second = j
+        if second >= 0 and np.random.random() < noise:
+            best = second
+        used[best] = True
+        tour[step] = best
+        cur = best
+    used[:] = False
+    for i in range(n):
+        pos[tour[i]] = i
+
+
+@njit(inline="always")
+def _restart(pop, pos, lens, dist, neigh, best, lo, hi, kicks, touched, queue, in_queue, eps, use_ls, or_opt,
+             tmp):  # fmt: skip
+    """A stalled population restarts from copies of its best, each kicked by several double bridges."""
+    for m in range(pop.shape[0]):
+        if m == best:
+            continue
+        pop[m][:] = pop[best]
+        pos[m][:] = pos[best]
+        # np.int64 rather than literals: a literal argument makes numba compile another specialization
+        count = np.int64(0)
+        for _ in range(kicks):
+            count += mutate(pop[m], pos[m], np.int64(BRIDGE), lo, hi, np.int64(0), touched[count:], tmp)
+        if use_ls:
+            local_search(pop[m], pos[m], dist, neigh, touched, count, queue, in_queue, eps, or_opt)
+        lens[m] = tour_length(pop[m], dist)
+
+
+@njit(cache=True)
+def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
+    """The one compiled entry point (fewer entries, shorter cold start).
+
+    ints = [start, finish or -1, lo, hi, group, window, n_ops, use_ls, or_opt, seed, max_gens,
+    stall_limit, nn_init, regroup_every, restart_every, restart_kicks]; reals = [crossover rate, eps,
+    nn noise]; state = [generation, stall, best member, started] and `order` (the grouping) persist
+    between calls, so splitting a run into chunks never changes its result.
+    """
+    n = dist.shape[0]
+    n_pop = pop.shape[0]
+    start, finish, lo, hi = ints[0], ints[1], ints[2], ints[3]
+    group, window, n_ops = ints[4], ints[5], ints[6]
+    use_ls, or_opt, max_gens, stall_limit = ints[7] != 0, ints[8] != 0, ints[10], ints[11]
+    cross_rate, eps, noise = reals[0], reals[1], reals[2]
+    queue = np.empty(n, dtype=np.int64)
+    tmp = np.empty(n, dtype=np.int64)
+    in_queue = np.zeros(n, dtype=np.bool_)
+    touched = np.empty(2 * n + 24, dtype=np.int64)
+    if state[3] == 0:
+        np.random.seed(ints[9])
+        all_nodes = np.arange(n)
+        for p in range(n_pop):
+            if ints[12] != 0:
+                _nn_tour(dist, start, finish, 0.0 if p == 0 else noise, pop[p], pos[p], in_queue)
+            if use_ls:
+                local_search(pop[p], pos[p], dist, neigh, all_nodes, n, queue, in_queue, eps, or_opt)
+            lens[p] = tour_length(pop[p], dist)
+        state[2] = np.argmin(lens)
+        state[3] = 1
+    for _ in range(max_gens):
+        if state[1] >= stall_limit:
+            break
+        best_before = lens[state[2]]
+        if ints[14] > 0 and state[1] > 0 and state[1] % ints[14] == 0:
+            _restart(pop, pos, lens, dist, neigh, state[2], lo, hi, ints[15], touched, queue, in_queue, eps,
+                     use_ls, or_opt, tmp)  # fmt: skip
+        if state[0] % ints[13] == 0:
+            order[:] = np.random.permutation(n_pop)
+        for g in range(n_pop // group):
+            members = order[g * group : (g + 1) * group]
+            b = members[0]
+            for m in members:
+                if lens[m] < lens[b]:
+                    b = m
+            kid = 0
+            for m in members:
+                if m == b:
+                    continue
+                if cross_rate > 0.0 and np.random.random() < cross_rate:
+                    other = np.random.randint(n_pop - 1)
+                    if other >= m:
+                        other += 1
+                    order_crossover(pop[m], pos[m], pop[b], pop[other], lo, hi, in_queue)
+                    in_queue[:] = False
+                    count = np.int64(0)
+                    for i in range(n):
+                        u = pop[m][i]
+                        v = pop[m][(i + 1) % n]
+                        pb = pos[b][u]
+                        po = pos[other][u]
+                        if (
+                            pop[b][(pb + 1) % n] != v
+                            and pop[b][(pb - 1) % n] != v
+                            and pop[other][(po + 1) % n] != v
+                            and pop[other][(po - 1) % n] != v
+                        ):
+                            touched[count] = u
+                            touched[count + 1] = v
+                            count += 2
+                else:
+                    pop[m][:] = pop[b]
+                    pos[m][:] = pos[b]
+                    count = mutate(pop[m], pos[m], kid % n_ops, lo, hi, window, touched, tmp)
+                if use_ls:
+                    local_search(pop[m], pos[m], dist, neigh, touched, count, queue, in_queue, eps, or_opt)
+                lens[m] = tour_length(pop[m], dist)
+                kid += 1
+        best = state[2]
+        for m in range(n_pop):
+            if lens[m] < lens[best]:
+                best = m
+        if lens[best] < best_before - eps:
+            state[1] = 0
+        else:
+            state[1] += 1
+        state[2] = best
+        state[0] += 1
+
+
+def default_stall(n: int) -> int:
+    """Stall budget in generations, growing with n because each improvement gets rarer per kick."""
+    return int(max(500, 6 * n))
+
+
+def _working_matrix(dist: np.ndarray, start: int, finish: int) -> tuple[np.ndarray, float]:
+    """Open paths become closed tours whose finish->start edge is so cheap no move will break it."""
+    d = dist.copy()
+    scale = float(d.max(initial=0.0))
+    if start != finish:
+        forced = 4.0 * scale + 1.0
+        d[start, finish] = d[finish, start] = -forced
+    return d, 1e-9 * max(scale, 1e-300)
+
+
+def _as_route(dist: np.ndarray, order: np.ndarray, generations: int, stopped_by: str) -> Route:
+    order = np.ascontiguousarray(order, dtype=np.int64)
+    order.setflags(write=False)
+    length = float(dist[order[:-1], order[1:]].sum()) if order.size > 1 else 0.0
+    return Route(order=order, length=length, generations=generations, stopped_by=stopped_by)
+
+
+def trivial_route(dist: np.ndarray, start: int, finish: int) -> np.ndarray | None:
+    """Orders with at most one middle gene have a single answer."""
+    n = dist.shape[0]
+    middle = [i for i in range(n) if i not in (start, finish)]
+    if len(middle) > 1:
+        return None
+    return np.array([start, *middle, finish], dtype=np.int64)
+
+
+DEFAULT_OPTIONS = RouteOptions()
+
+
+def solve_route(dist: np.ndarray, start: int, finish: int, options: RouteOptions = DEFAULT_OPTIONS) -> Route:
+    """Shortest start..finish order visiting every other index once (closed tour when start == finish)."""
+    return solve_with(dist, start, finish, options, paper=False)
+
+
+def solve_with(dist: np.ndarray, start: int, finish: int, options: RouteOptions, paper: bool) -> Route:
+    """Shared driver: `paper` starts from random chromosomes with only the paper's three mutations."""
+    d, start, finish = checked_matrix(dist, start, finish)
+    n = d.shape[0]
+    simple = trivial_route(d, start, finish)
+    if simple is not None:
+        return _as_route(d, simple, 0, "exact")
+    n_middle = n - (1 if start == finish else 2)
+    if n_middle <= options.exact_max_middle:
+        return _as_route(d, brute_force(d, start, finish), 0, "exact")
+    tour, generations, stopped_by = _run_ga(d, start, finish, options, paper)
+    order = np.concatenate((tour, [start])) if start == finish else tour
+    if order[0] != start or order[-1] != finish or np.unique(order[:n]).size != n:
+        raise AssertionError(f"route planner bug: invalid order {order.tolist()}")
+    return _as_route(d, order, generations, stopped_by)
+
+
+def _random_population(pop: np.ndarray, pos: np.ndarray, start: int, finish: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = pop.shape[1]
+    middle = np.array([i for i in range(n) if i not in (start, finish)], dtype=np.int64)
+    for p in range(pop.shape[0]):
+        pop[p, 0] = start
+        pop[p, 1 : 1 + middle.size] = rng.permutation(middle)
+        if start != finish:
+            pop[p, -1] = finish
+        pos[p, pop[p]] = np.arange(n)
+
+
+def _run_ga(
+    dist: np.ndarray, start: int, finish: int, options: RouteOptions, paper: bool
+) -> tuple[np.ndarray, int, str]:
+    t0 = time.perf_counter()
+    n = dist.shape[0]
+    work_d, eps = _working_matrix(dist, start, finish)
+    use_ls = options.local_search and not paper
+    neigh = neighbour_lists(work_d, options.neighbours if use_ls else 1)
+    closed = start == finish
+    lo, hi = 1, (n - 1 if closed else n - 2)
+    n_ops = 3 if paper else N_OPERATORS
+    stall_limit = options.stall_generations or default_stall(n)
+    restart_every = 0 if paper or options.restarts == 0 else max(1, stall_limit // (options.restarts + 1))
+    restart_kicks = max(1, min(options.restart_kicks or max(2, n // 30), (2 * n) // 12))
+    max_gens = options.max_generations if options.max_generations is not None else 1 << 40
+    pop = np.empty((options.population, n), dtype=np.int64)
+    pos = np.empty_like(pop)
+    lens = np.empty(options.population, dtype=np.float64)
+    if paper:
+        _random_population(pop, pos, start, finish, options.seed)
+    ints = np.array(
+        [start, -1 if closed else finish, lo, hi, options.group_size, options.mutation_window, n_ops, use_ls,
+         options.or_opt, options.seed, 0, stall_limit, not paper, options.regroup_every, restart_every,
+         restart_kicks],
+        dtype=np.int64,
+    )  # fmt: skip
+    reals = np.array([options.crossover_rate, eps, NN_NOISE], dtype=np.float64)
+    state = np.zeros(4, dtype=np.int64)
+    order = np.arange(options.population, dtype=np.int64)
+    chunk = 0
+    while True:
+        if state[3] and state[1] >= stall_limit:
+            stopped_by = "stall"
+            break
+        if state[3] and state[0] >= max_gens:
+            stopped_by = "generations"
+            break
+        if state[3] and time.perf_counter() - t0 >= options.time_limit_s:
+            stopped_by = "time"
+            break
+        ints[10] = min(chunk, max_gens - state[0])
+        c0 = time.perf_counter()
+        _ga(pop, pos, lens, work_d, neigh, ints, reals, state, order)
+        spent = time.perf_counter() - c0
+        left = options.time_limit_s - (time.perf_counter() - t0)
+        budget = max(min(CHUNK_SECONDS, left), 1e-3)
+        chunk = max(1, int(max(chunk, 1) * min(4.0, budget / max(spent, 1e-6))))
+    return pop[int(state[2])].copy(), int(state[0]), stopped_by

@@ -87,3 +87,81 @@ def plot_field(scene: Scene, grid: Grid, path: Path) -> None:
     )
     ax.legend(loc="upper right", fontsize=7)
     save(fig, path)
+
+
+def plot_route(plan, path: Path, title: str = "") -> None:
+    """The paper's Fig. 12 / 15 view: straight-line RP route dotted, final route solid, visit order."""
+    from matplotlib.patches import Circle
+
+    scene = plan.scene
+    fig, ax = new_figure()
+    draw_field(ax, scene, None, label_points=False)
+    nodes = np.vstack([scene.start[None], scene.points[plan.straight_line_order], scene.finish[None]])
+    ax.plot(
+        nodes[:, 0], nodes[:, 1], linestyle=":", color="grey", linewidth=1.0, label="RP only (straight lines)"
+    )
+    ax.plot(plan.path[:, 0], plan.path[:, 1], color="tab:blue", linewidth=1.4, label="RP + PP + CP")
+    for k, i in enumerate(plan.order):
+        x, y = plan.visit_xy[i]
+        ax.annotate(
+            f"{k + 1}:{scene.names[i]}", (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6
+        )
+    for i in np.flatnonzero(plan.relocated):
+        px, py = scene.points[i]
+        ax.add_patch(
+            Circle(
+                (px, py), plan.search_radius_m, fill=False, linestyle="--", color="tab:purple", linewidth=0.7
+            )
+        )
+        ax.plot([px, plan.visit_xy[i, 0]], [py, plan.visit_xy[i, 1]], color="tab:purple", linewidth=0.8)
+        ax.scatter(
+            [plan.visit_xy[i, 0]], [plan.visit_xy[i, 1]], s=26, marker="D", color="tab:purple", zorder=5
+        )
+    ax.set_title(title or f"path {plan.length_m:.0f} m, coverage loss {plan.mean_coverage_loss_pct:.1f} %")
+    ax.legend(loc="upper right", fontsize=7)
+    save(fig, path)
+
+
+def plot_pareto(cands, chosen: int, path: Path, title: str = "") -> None:
+    """The paper's Fig. 16: every candidate, the non-dominated front highlighted, the pick marked."""
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=110)
+    length = np.array([c.path_length_m for c in cands])
+    loss = np.array([c.coverage_loss_pct for c in cands])
+    front = np.array([not c.dominated for c in cands])
+    radius = np.array([c.radius_m for c in cands])
+    sc = ax.scatter(
+        loss[~front],
+        length[~front],
+        c=radius[~front],
+        cmap="viridis",
+        s=14,
+        alpha=0.6,
+        label="candidates (colour: R)",
+    )
+    order = np.argsort(loss[front])
+    ax.plot(
+        loss[front][order],
+        length[front][order],
+        "-o",
+        color="tab:red",
+        markersize=4,
+        linewidth=1.2,
+        label="non-dominated front",
+    )
+    ax.scatter(
+        [loss[chosen]],
+        [length[chosen]],
+        s=160,
+        facecolors="none",
+        edgecolors="black",
+        linewidths=2,
+        label="chosen",
+        zorder=5,
+    )
+    fig.colorbar(sc, ax=ax, label="search radius R (m)")
+    ax.set_xlabel("mean coverage loss (%)")
+    ax.set_ylabel("path length (m)")
+    ax.set_title(title or f"{len(cands)} candidates, {int(front.sum())} non-dominated")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, path)

@@ -158,6 +158,9 @@ def scenario_obstacles(rng: np.random.Generator) -> list[tuple[str, Polygon]]:
         ("store", rect(230, 105, 40, 40)),  # gap between y=75 and y=85
         ("pond", Polygon([(40, 230), (90, 215), (110, 250), (70, 285), (30, 270)])),
         ("workers' quarters", rect(260, 250, 35, 20, 25)),
+        # windbreak rows of tall trees: long thin obstacles that straight legs keep hitting
+        ("windbreak south", rect(235, 30, 130, 6)),
+        ("windbreak west", rect(15, 140, 6, 150)),
     ]
     placed = shapely.union_all([p for _, p in obs]).buffer(12)
     crowns = 0

@@ -12,8 +12,8 @@ from typing import Any
 from gcs_planner.georoute import GeoRoute
 
 
-def route_geojson(route: GeoRoute) -> dict[str, Any]:
-    """The FeatureCollection as plain data."""
+def route_geojson(route: GeoRoute, choice: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The FeatureCollection as plain data; `choice` (the Pareto pick) goes on the route feature."""
     features: list[dict[str, Any]] = [
         {
             "type": "Feature",
@@ -24,6 +24,7 @@ def route_geojson(route: GeoRoute) -> dict[str, Any]:
                 "speed_m_s": route.speed_m_s,
                 "home": [route.home_lon, route.home_lat],
                 "finish_is_start": route.finish_is_start,
+                **({"choice": choice} if choice else {}),
             },
         }
     ]
@@ -48,5 +49,5 @@ def route_geojson(route: GeoRoute) -> dict[str, Any]:
     return {"type": "FeatureCollection", "features": features}
 
 
-def write_route_geojson(route: GeoRoute) -> str:
-    return json.dumps(route_geojson(route), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+def write_route_geojson(route: GeoRoute, choice: dict[str, Any] | None = None) -> str:
+    return json.dumps(route_geojson(route, choice), indent=2, allow_nan=False, ensure_ascii=False) + "\n"

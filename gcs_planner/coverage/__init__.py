@@ -1,0 +1,1 @@
+"""Coverage Planner: relocating unreachable checkpoints and the coverage / length trade-off."""

@@ -1,0 +1,89 @@
+"""Non-dominated filtering and the operator's pick from the path-length / coverage-loss front."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gcs_planner.errors import OptionError
+
+
+def non_dominated(costs: np.ndarray) -> np.ndarray:
+    """Mask of the rows no other row dominates (all objectives minimised; duplicates all kept)."""
+    costs = np.asarray(costs, dtype=float)
+    order = np.lexsort(costs.T[::-1])
+    keep = np.zeros(len(costs), dtype=bool)
+    best_second = np.inf
+    # for two objectives: sweep by the first, keep rows that improve the second (ties kept)
+    if costs.shape[1] == 2:
+        i = 0
+        while i < len(order):
+            j = i
+            while j + 1 < len(order) and np.array_equal(costs[order[j + 1]], costs[order[i]]):
+                j += 1
+            if costs[order[i], 1] < best_second:
+                keep[order[i : j + 1]] = True
+                best_second = costs[order[i], 1]
+            i = j + 1
+        return keep
+    for idx in range(len(costs)):
+        worse_eq = np.all(costs <= costs[idx], axis=1) & np.any(costs < costs[idx], axis=1)
+        keep[idx] = not np.any(worse_eq)
+    return keep
+
+
+def normalised(costs: np.ndarray) -> np.ndarray:
+    """Each objective scaled to [0, 1] over the given rows (a constant objective becomes 0)."""
+    costs = np.asarray(costs, dtype=float)
+    lo, hi = costs.min(axis=0), costs.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    return (costs - lo) / span
+
+
+def pick(costs: np.ndarray, rule: str, max_loss_pct: float | None = None, loss_column: int = 1) -> int:
+    """Index (into `costs`) of the solution the rule chooses among the feasible non-dominated rows.
+
+    rule: `knee` (farthest from the line through the front's two ends, normalised), `shortest`,
+    `min-loss`, or `weight=W` (minimise W * length + (1 - W) * loss, normalised; paper ref. [16]).
+    """
+    costs = np.asarray(costs, dtype=float)
+    idx = np.arange(len(costs))
+    if max_loss_pct is not None:
+        idx = idx[costs[:, loss_column] <= max_loss_pct + 1e-9]
+        if len(idx) == 0:
+            best = costs[:, loss_column].min()
+            raise OptionError(
+                f"--max-coverage-loss: no solution has a coverage loss of {max_loss_pct:g} % or less "
+                f"(the lowest is {best:.1f} %)"
+            )
+    front = idx[non_dominated(costs[idx])]
+    norm = normalised(costs[front])
+    if rule == "shortest":
+        return int(front[np.lexsort((norm[:, 1], norm[:, 0]))[0]])
+    if rule == "min-loss":
+        return int(front[np.lexsort((norm[:, 0], norm[:, 1]))[0]])
+    if rule.startswith("weight="):
+        try:
+            w = float(rule.split("=", 1)[1])
+        except ValueError:
+            raise OptionError(f"--pick: {rule!r}: the weight must be a number in [0, 1]") from None
+        if not 0.0 <= w <= 1.0:
+            raise OptionError(f"--pick: {rule!r}: the weight must be in [0, 1]")
+        return int(front[np.argmin(w * norm[:, 0] + (1 - w) * norm[:, 1])])
+    if rule == "knee":
+        if len(front) <= 2:
+            return int(front[np.argmin(norm.sum(axis=1))])
+        a = norm[np.argmin(norm[:, 0])]
+        b = norm[np.argmin(norm[:, 1])]
+        line = b - a
+        length = np.hypot(*line)
+        if length == 0:
+            return int(front[0])
+        dist = np.abs(line[0] * (norm[:, 1] - a[1]) - line[1] * (norm[:, 0] - a[0])) / length
+        # the knee bulges toward the utopia point (0, 0): only points below the line count
+        below = (line[0] * (norm[:, 1] - a[1]) - line[1] * (norm[:, 0] - a[0])) * np.sign(
+            line[0] * (0 - a[1]) - line[1] * (0 - a[0])
+        ) > 0
+        if not np.any(below):
+            return int(front[np.argmin(norm.sum(axis=1))])
+        return int(front[np.flatnonzero(below)[np.argmax(dist[below])]])
+    raise OptionError(f"--pick: unknown rule {rule!r} (use knee, shortest, min-loss or weight=W)")

@@ -1,0 +1,105 @@
+"""The coverage-loss / path-length trade-off: sweep R and the weight on d, keep the front (paper VI).
+
+Every (R, w) pair is a full RP + PP + CP plan; the sweep keeps each candidate's objectives and the
+plans of the non-dominated ones. Candidates run in a process pool (fork: the scene and grid are
+inherited, each worker keeps its own leg cache) when there are enough of them to pay for it.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from gcs_planner.coverage.pareto import non_dominated, pick
+from gcs_planner.grid import Grid
+from gcs_planner.plan import Plan, PlanCache, PlanOptions, plan_route
+from gcs_planner.scene import Scene
+
+DEFAULT_WEIGHTS = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 16.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    radius_m: float
+    d_weight: float
+    path_length_m: float
+    coverage_loss_pct: float
+    worst_coverage_loss_pct: float
+    dominated: bool
+    plan: Plan | None  # kept for the non-dominated candidates only
+
+
+def default_radii(scene: Scene, r_max_m: float | None, steps: int) -> np.ndarray:
+    """0 .. R_max in `steps` values; R_max defaults to the search radius plus the coverage radius."""
+    r_max = (
+        r_max_m if r_max_m is not None else scene.mission.search_radius_m + float(scene.radii.max(initial=0))
+    )
+    return np.linspace(0.0, r_max, steps)
+
+
+_SHARED: dict[str, object] = {}
+
+
+def _evaluate(job: tuple[float, float]) -> tuple[float, float, float, float, float, Plan]:
+    scene, grid, options = _SHARED["scene"], _SHARED["grid"], _SHARED["options"]
+    radius, weight = job
+    plan = plan_route(
+        scene, grid, replace(options, search_radius_m=radius, d_weight=weight, paper_mode=False)
+    )  # type: ignore[arg-type]
+    return radius, weight, plan.length_m, plan.mean_coverage_loss_pct, plan.worst_coverage_loss_pct, plan
+
+
+def sweep(
+    scene: Scene,
+    grid: Grid,
+    options: PlanOptions,
+    radii: np.ndarray,
+    weights: tuple[float, ...] = DEFAULT_WEIGHTS,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    cache: PlanCache | None = None,
+) -> list[Candidate]:
+    """Plan every (R, w) and mark the non-dominated candidates (length and mean CL minimised)."""
+    jobs = [(float(r), float(w)) for r in radii for w in weights]
+    if not scene.unreachable.any():
+        jobs = [(float(r), 1.0) for r in radii[:1]]  # nothing to relocate: every candidate is the same
+    _SHARED.clear()
+    _SHARED.update(scene=scene, grid=grid, options=options, cache=cache or PlanCache())
+    workers = workers if workers is not None else min(len(jobs), os.cpu_count() or 1)
+    results = []
+    if workers > 1 and len(jobs) >= 8 and "fork" in mp.get_all_start_methods():
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
+            for k, res in enumerate(pool.map(_evaluate, jobs, chunksize=max(1, len(jobs) // (4 * workers)))):
+                results.append(res)
+                if progress:
+                    progress(k + 1, len(jobs))
+    else:
+        for k, job in enumerate(jobs):
+            results.append(_evaluate(job))
+            if progress:
+                progress(k + 1, len(jobs))
+    costs = np.array([[r[2], r[3]] for r in results]) if results else np.zeros((0, 2))
+    front = non_dominated(costs) if len(costs) else np.zeros(0, dtype=bool)
+    return [
+        Candidate(
+            radius_m=r[0],
+            d_weight=r[1],
+            path_length_m=r[2],
+            coverage_loss_pct=r[3],
+            worst_coverage_loss_pct=r[4],
+            dominated=not bool(f),
+            plan=r[5] if f else None,
+        )
+        for r, f in zip(results, front, strict=True)
+    ]
+
+
+def choose(cands: list[Candidate], rule: str, max_loss_pct: float | None = None) -> int:
+    """Index of the operator's pick among the candidates (see `pareto.pick`)."""
+    costs = np.array([[c.path_length_m, c.coverage_loss_pct] for c in cands])
+    return pick(costs, rule, max_loss_pct)

@@ -120,6 +120,378 @@ def show(
     typer.echo(f"wrote {output}")
 
 
+SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the route GA (same seed, same route).")]
+TimeOpt = Annotated[float, typer.Option("--time-limit-s", help="Safety cap on each route GA run, s.")]
+PlannerOpt = Annotated[
+    str, typer.Option("--path-planner", help="grid (A*, the paper's) or visibility (exact).")
+]
+WeightOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--d-weight", help="Fix the weight w on d in a + b + w*d (default: swept with R, then picked)."
+    ),
+]
+PopOpt = Annotated[int, typer.Option("--population", help="GA population (a multiple of --group-size).")]
+GroupOpt = Annotated[int, typer.Option("--group-size", help="GA parent group size (elitism per group).")]
+StallOpt = Annotated[
+    int | None, typer.Option("--stall-generations", help="GA stops after K idle generations.")
+]
+PickOpt = Annotated[
+    str, typer.Option("--pick", help="Solution from the Pareto front: knee, shortest, min-loss or weight=W.")
+]
+MaxLossOpt = Annotated[
+    float | None,
+    typer.Option("--max-coverage-loss", help="Only solutions whose mean coverage loss is at most this, %."),
+]
+AutopilotOpt = Annotated[str, typer.Option("--autopilot", help="Mission dialect: px4 or ardupilot.")]
+HoldOpt = Annotated[
+    float, typer.Option("--hold-s", help="Stop at each checkpoint this long for the photo, s.")
+]
+AcceptOpt = Annotated[float, typer.Option("--acceptance-radius-m", help="Waypoint acceptance radius, m.")]
+EndOpt = Annotated[str, typer.Option("--end", help="At the finish: rtl, land or loiter.")]
+CameraOpt = Annotated[str, typer.Option("--camera", help="At each checkpoint: none or photo.")]
+GimbalOpt = Annotated[
+    float | None, typer.Option("--gimbal-pitch-deg", help="Gimbal pitch after takeoff, deg.")
+]
+FenceOpt = Annotated[bool, typer.Option("--fence/--no-fence", help="Boundary and obstacles as geofence.")]
+
+
+def _plan_options(
+    seed: int,
+    time_limit_s: float,
+    path_planner: str,
+    d_weight: float | None,
+    population: int,
+    group_size: int,
+    stall_generations: int | None,
+):
+    from gcs_planner.errors import OptionError
+    from gcs_planner.plan import PlanOptions
+    from gcs_planner.route import RouteOptions
+
+    if path_planner not in ("grid", "visibility"):
+        raise OptionError(f"--path-planner: {path_planner!r} is not one of grid, visibility")
+    if d_weight is not None and not d_weight >= 0:
+        raise OptionError(f"--d-weight: must be >= 0, got {d_weight}")
+    if not time_limit_s > 0:
+        raise OptionError(f"--time-limit-s: must be positive, got {time_limit_s}")
+    route = RouteOptions(
+        seed=seed,
+        time_limit_s=time_limit_s,
+        population=population,
+        group_size=group_size,
+        stall_generations=stall_generations,
+    )
+    return PlanOptions(
+        seed=seed,
+        time_limit_s=time_limit_s,
+        path_planner=path_planner,  # type: ignore[arg-type]
+        d_weight=1.0 if d_weight is None else d_weight,
+        route=route,
+    )
+
+
+def _mission_options(
+    hold_s: float,
+    acceptance_radius_m: float,
+    end: str,
+    camera: str,
+    gimbal_pitch_deg: float | None,
+    fence: bool,
+    autopilot: str,
+):
+    from gcs_planner.errors import OptionError
+    from gcs_planner.mission import MissionOptions
+
+    if autopilot not in ("px4", "ardupilot"):
+        raise OptionError(f"--autopilot: {autopilot!r} is not one of px4, ardupilot")
+    try:
+        return MissionOptions(
+            hold_s=hold_s,
+            acceptance_radius_m=acceptance_radius_m,
+            end=end,  # type: ignore[arg-type]
+            camera=camera,
+            gimbal_pitch_deg=gimbal_pitch_deg,
+            fence=fence,
+        )  # type: ignore[arg-type]
+    except OptionError as exc:
+        raise OptionError(f"mission option: {exc}") from None
+
+
+def _echo_plan(field: Path, planned, items: int) -> None:
+    p = planned.plan
+    paper = f"{p.paper_mode_length_m:.1f} m" if p.paper_mode_length_m is not None else "n/a"
+    typer.echo(
+        f"{field}: {len(p.order)} checkpoints, path {p.length_m:.1f} m (paper mode {paper}, straight-line "
+        f"tour {p.straight_line_tour_m:.1f} m), {int(p.relocated.sum())} relocated, mean coverage loss "
+        f"{p.mean_coverage_loss_pct:.2f} %, {items} mission items, planned in {planned.elapsed_s:.2f} s"
+    )
+
+
+@app.command()
+@reports_errors
+def plan(
+    field: FieldArg,
+    output: Annotated[
+        Path,
+        typer.Option(
+            "-o", "--output", help="Directory for route.geojson, summary.json, route.png, mission.plan."
+        ),
+    ] = Path("out"),
+    fix: FixOpt = False,
+    seed: SeedOpt = 0,
+    time_limit_s: TimeOpt = 10.0,
+    path_planner: PlannerOpt = "grid",
+    pick: PickOpt = "knee",
+    max_coverage_loss: MaxLossOpt = None,
+    d_weight: WeightOpt = None,
+    population: PopOpt = 20,
+    group_size: GroupOpt = 5,
+    stall_generations: StallOpt = None,
+    autopilot: AutopilotOpt = "px4",
+    hold_s: HoldOpt = 2.0,
+    acceptance_radius_m: AcceptOpt = 2.0,
+    end: EndOpt = "rtl",
+    camera: CameraOpt = "none",
+    gimbal_pitch_deg: GimbalOpt = None,
+    fence: FenceOpt = True,
+    altitude_m: AltOpt = None,
+    speed_m_s: SpeedOpt = None,
+    cell_m: CellOpt = None,
+    safety_margin_m: MarginOpt = None,
+    coverage_radius_m: CovOpt = None,
+    search_radius_m: SearchOpt = None,
+) -> None:
+    """Plan a collision-free route; write route.geojson, summary.json, route.png and mission.plan."""
+    import json
+
+    from gcs_planner.mission import build_mission, write_plan
+    from gcs_planner.mission.export import write_atomic
+    from gcs_planner.mission.route_geojson import write_route_geojson
+    from gcs_planner.pipeline import plan_field
+    from gcs_planner.plots import plot_route
+    from gcs_planner.report import plan_summary
+
+    mopts = _mission_options(hold_s, acceptance_radius_m, end, camera, gimbal_pitch_deg, fence, autopilot)
+    options = _plan_options(
+        seed, time_limit_s, path_planner, d_weight, population, group_size, stall_generations
+    )
+    planned = plan_field(
+        field,
+        options,
+        fix=fix,
+        pick=pick,
+        max_coverage_loss=max_coverage_loss,
+        sweep_weight=d_weight is None,
+        altitude_m=altitude_m,
+        speed_m_s=speed_m_s,
+        cell_m=cell_m,
+        safety_margin_m=safety_margin_m,
+        coverage_radius_m=coverage_radius_m,
+        search_radius_m=search_radius_m,
+    )
+    mission = build_mission(planned.route, mopts, autopilot)  # type: ignore[arg-type]
+    summary = plan_summary(planned.plan, planned.safety, waypoints=len(mission.items), extra=planned.choice)
+    texts = {
+        "route.geojson": write_route_geojson(planned.route, choice=planned.choice),
+        "summary.json": json.dumps(summary, indent=2) + "\n",
+        "mission.plan": write_plan(mission),
+    }
+    output.mkdir(parents=True, exist_ok=True)
+    for name, text in texts.items():
+        write_atomic(output / name, text)
+    plot_route(planned.plan, output / "route.png")
+    _echo_plan(field, planned, len(mission.items))
+    typer.echo(f"wrote {output}/route.geojson, summary.json, route.png, mission.plan")
+
+
+@app.command()
+@reports_errors
+def export(
+    field: FieldArg,
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="File to write: .plan, .waypoints, .geojson or .kml.")
+    ],
+    fix: FixOpt = False,
+    seed: SeedOpt = 0,
+    time_limit_s: TimeOpt = 10.0,
+    path_planner: PlannerOpt = "grid",
+    pick: PickOpt = "knee",
+    max_coverage_loss: MaxLossOpt = None,
+    d_weight: WeightOpt = None,
+    population: PopOpt = 20,
+    group_size: GroupOpt = 5,
+    stall_generations: StallOpt = None,
+    autopilot: AutopilotOpt = "px4",
+    hold_s: HoldOpt = 2.0,
+    acceptance_radius_m: AcceptOpt = 2.0,
+    end: EndOpt = "rtl",
+    camera: CameraOpt = "none",
+    gimbal_pitch_deg: GimbalOpt = None,
+    fence: FenceOpt = True,
+    altitude_m: AltOpt = None,
+    speed_m_s: SpeedOpt = None,
+    cell_m: CellOpt = None,
+    safety_margin_m: MarginOpt = None,
+    coverage_radius_m: CovOpt = None,
+    search_radius_m: SearchOpt = None,
+) -> None:
+    """Dry run: plan the field and write the mission in the format the extension names."""
+    from gcs_planner.errors import OptionError
+    from gcs_planner.mission import build_mission
+    from gcs_planner.mission.export import EXPORT_FORMATS, export_mission
+    from gcs_planner.pipeline import plan_field
+
+    if output.suffix.lower() not in EXPORT_FORMATS:
+        raise OptionError(
+            f"-o: cannot export to {output.suffix or 'a file without extension'!r}; "
+            f"supported: {', '.join(EXPORT_FORMATS)}"
+        )
+    if not output.parent.is_dir():
+        raise OptionError(f"-o: directory {str(output.parent)!r} does not exist")
+    mopts = _mission_options(hold_s, acceptance_radius_m, end, camera, gimbal_pitch_deg, fence, autopilot)
+    options = _plan_options(
+        seed, time_limit_s, path_planner, d_weight, population, group_size, stall_generations
+    )
+    planned = plan_field(
+        field,
+        options,
+        fix=fix,
+        pick=pick,
+        max_coverage_loss=max_coverage_loss,
+        sweep_weight=d_weight is None,
+        altitude_m=altitude_m,
+        speed_m_s=speed_m_s,
+        cell_m=cell_m,
+        safety_margin_m=safety_margin_m,
+        coverage_radius_m=coverage_radius_m,
+        search_radius_m=search_radius_m,
+    )
+    export_mission(planned.route, output, mopts, autopilot)  # type: ignore[arg-type]
+    _echo_plan(field, planned, len(build_mission(planned.route, mopts, autopilot).items))  # type: ignore[arg-type]
+    typer.echo(f"wrote {output}")
+
+
+@app.command()
+@reports_errors
+def pareto(
+    field: FieldArg,
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Directory for pareto.json and pareto.png.")
+    ] = Path("out"),
+    fix: FixOpt = False,
+    r_max_m: Annotated[
+        float | None, typer.Option("--r-max-m", help="Largest R swept (default: search + coverage radius).")
+    ] = None,
+    r_steps: Annotated[int, typer.Option("--r-steps", help="R values from 0 to R_max.")] = 16,
+    weights: Annotated[str, typer.Option("--weights", help="Comma-separated weights on d to sweep.")] = "",
+    workers: Annotated[int | None, typer.Option("--workers", help="Processes (default: all cores).")] = None,
+    pick: PickOpt = "knee",
+    max_coverage_loss: MaxLossOpt = None,
+    seed: SeedOpt = 0,
+    time_limit_s: TimeOpt = 10.0,
+    path_planner: PlannerOpt = "grid",
+    population: PopOpt = 20,
+    group_size: GroupOpt = 5,
+    stall_generations: StallOpt = None,
+    cell_m: CellOpt = None,
+    safety_margin_m: MarginOpt = None,
+    coverage_radius_m: CovOpt = None,
+    search_radius_m: SearchOpt = None,
+) -> None:
+    """Sweep R and the weight on d; write every candidate, the front and the pick (paper Fig. 16)."""
+    import json
+
+    import numpy as np
+
+    from gcs_planner.coverage.sweep import DEFAULT_WEIGHTS, choose, default_radii, sweep
+    from gcs_planner.errors import OptionError
+    from gcs_planner.grid import build_grid
+    from gcs_planner.mission.export import write_atomic
+    from gcs_planner.plots import plot_pareto
+    from gcs_planner.progress import progress_printer
+
+    if r_steps < 1:
+        raise OptionError(f"--r-steps: must be at least 1, got {r_steps}")
+    try:
+        wlist = tuple(float(w) for w in weights.split(",")) if weights.strip() else DEFAULT_WEIGHTS
+    except ValueError:
+        raise OptionError(f"--weights: {weights!r} is not a comma-separated list of numbers") from None
+    if any(not w >= 0 for w in wlist):
+        raise OptionError(f"--weights: weights must be >= 0, got {weights!r}")
+    options = _plan_options(seed, time_limit_s, path_planner, None, population, group_size, stall_generations)
+    _fld, scene = _load(
+        field,
+        fix,
+        cell_m=cell_m,
+        safety_margin_m=safety_margin_m,
+        coverage_radius_m=coverage_radius_m,
+        search_radius_m=search_radius_m,
+    )
+    grid = build_grid(scene)
+    radii = default_radii(scene, r_max_m, r_steps)
+    with progress_printer("sweep") as progress:
+        cands = sweep(scene, grid, options, radii, wlist, workers=workers, progress=progress)
+    k = choose(cands, pick, max_coverage_loss)
+    doc = {
+        "field": str(field),
+        "pick": pick,
+        "max_coverage_loss_pct": max_coverage_loss,
+        "chosen": k,
+        "candidates": [
+            {
+                "R": c.radius_m,
+                "weight": c.d_weight,
+                "path_length_m": round(c.path_length_m, 3),
+                "coverage_loss_pct": round(c.coverage_loss_pct, 4),
+                "worst_coverage_loss_pct": round(c.worst_coverage_loss_pct, 4),
+                "dominated": c.dominated,
+            }
+            for c in cands
+        ],
+        "front": [
+            {
+                "index": i,
+                "R": c.radius_m,
+                "weight": c.d_weight,
+                "path_length_m": round(c.path_length_m, 3),
+                "coverage_loss_pct": round(c.coverage_loss_pct, 4),
+                "route_enu": [[round(float(x), 3), round(float(y), 3)] for x, y in c.plan.path],
+                "route_latlon": [[float(a), float(b)] for a, b in scene.frame.latlon(c.plan.path)],
+                "visiting_order": [scene.names[j] for j in c.plan.order],
+                "relocations": {
+                    scene.names[j]: [float(v) for v in scene.frame.latlon(c.plan.visit_xy[j])[0]]
+                    for j in np.flatnonzero(c.plan.relocated)
+                },
+            }
+            for i, c in enumerate(cands)
+            if not c.dominated and c.plan is not None
+        ],
+    }
+    output.mkdir(parents=True, exist_ok=True)
+    write_atomic(output / "pareto.json", json.dumps(doc, indent=1) + "\n")
+    plot_pareto(cands, k, output / "pareto.png")
+    best = cands[k]
+    typer.echo(
+        f"{field}: {len(cands)} candidates, {sum(not c.dominated for c in cands)} non-dominated; "
+        f"{pick}: R {best.radius_m:.1f} m, w {best.d_weight:g}, path {best.path_length_m:.1f} m, "
+        f"mean coverage loss {best.coverage_loss_pct:.2f} %"
+    )
+    typer.echo(f"wrote {output}/pareto.json, pareto.png")
+
+
+def _register_flight_commands() -> None:
+    """`upload` and `sitl` live in cli_fly (they import MAVSDK lazily, so planning starts fast)."""
+    try:
+        from gcs_planner import cli_fly
+    except ImportError:  # pragma: no cover - only while cli_fly is being written
+        return
+    cli_fly.register(app)
+
+
+_register_flight_commands()
+
+
 def main() -> None:
     """Console-script entry point."""
     app(prog_name="gcs-plan")

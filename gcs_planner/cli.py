@@ -482,10 +482,8 @@ def pareto(
 
 def _register_flight_commands() -> None:
     """`upload` and `sitl` live in cli_fly (they import MAVSDK lazily, so planning starts fast)."""
-    try:
-        from gcs_planner import cli_fly
-    except ImportError:  # pragma: no cover - only while cli_fly is being written
-        return
+    from gcs_planner import cli_fly
+
     cli_fly.register(app)
 
 

@@ -11,6 +11,8 @@ Then (both): DO_CHANGE_SPEED (type 1 ground speed, speed, throttle -1), an optio
 fly-through waypoints at corners (hold 0), a stop waypoint (hold_s) and optional photo at every
 checkpoint, and the end action. Positional items use frame GLOBAL_RELATIVE_ALT (3) as QGC writes
 them; commands without a position use frame MISSION (2).
+The boundary is the inclusion fence; each obstacle an exclusion zone, coarsened conservatively
+(see `fence`) so the whole fence fits a vehicle's store.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 import math
 
 from gcs_planner.georoute import GeoRoute
+from gcs_planner.mission.fence import simplified_zones
 from gcs_planner.mission.items import (
     CMD_DO_CHANGE_SPEED,
     CMD_DO_DIGICAM_CONTROL,
@@ -118,7 +121,8 @@ def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) 
         polygons = []
         if route.boundary is not None:
             polygons.append(FencePolygon(True, tuple(route.boundary)))
-        polygons.extend(FencePolygon(False, tuple(ring)) for ring in route.obstacles)
+        zones = simplified_zones(route.obstacles, route.path, (route.home_lat, route.home_lon))
+        polygons.extend(FencePolygon(False, tuple(ring)) for ring in zones)
         fence = tuple(polygons)
         for polygon in fence:
             if len(polygon.vertices) < 3:

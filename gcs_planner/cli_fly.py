@@ -1,0 +1,467 @@
+"""`gcs-plan upload` and `gcs-plan sitl`: the flight side of the CLI (MAVSDK imported lazily).
+
+upload: plan (or load) -> connect -> mission in the vehicle's dialect -> record -> wait ready ->
+home check -> upload + verify -> [arm, start, watch, report]. `--sitl` runs all of it against the
+bundled simulated vehicle started at the field's start.
+"""
+
+import asyncio
+import math
+import socket
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from gcs_planner.errors import MissionFileError, OptionError, VehicleError
+
+SourceArg = Annotated[
+    Path, typer.Argument(help="Field GeoJSON (planned now) or a .plan / .waypoints to fly as it is.")
+]
+ConnectOpt = Annotated[
+    str | None,
+    typer.Option("--connect", help="MAVSDK URL, e.g. udpin://0.0.0.0:14540, tcpout://127.0.0.1:5760."),
+]
+SitlOpt = Annotated[
+    bool, typer.Option("--sitl", help="Fly on the bundled simulated vehicle (implies --start).")
+]
+OutOpt = Annotated[
+    Path | None,
+    typer.Option("-o", "--output", help="Record directory (mission.plan, upload.json, flight.*)."),
+]
+StartOpt = Annotated[
+    bool, typer.Option("--start", help="Arm, start the mission and watch it to the landing.")
+]
+AbortOpt = Annotated[str, typer.Option("--on-abort", help="On Ctrl-C during the flight: rtl, hold or land.")]
+HomeTolOpt = Annotated[
+    float,
+    typer.Option(
+        "--home-tolerance-m", help="Refuse if the vehicle's home is farther than this from the start, m."
+    ),
+]
+ConnTimeoutOpt = Annotated[
+    float, typer.Option("--connect-timeout-s", help="Wait this long for a heartbeat, s.")
+]
+ReadyTimeoutOpt = Annotated[
+    float, typer.Option("--ready-timeout-s", help="Wait this long for GPS fix / home, s.")
+]
+ArmTimeoutOpt = Annotated[
+    float, typer.Option("--arm-timeout-s", help="Keep retrying arming (pre-arm checks) this long, s.")
+]
+NoLiveOpt = Annotated[bool, typer.Option("--no-live", help="Plain line output instead of the live panel.")]
+SpeedupOpt = Annotated[float, typer.Option("--speedup", help="--sitl: simulation speed-up.")]
+ForceAutopilotOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--autopilot",
+        help="Dialect if the heartbeat names neither (and the --sitl personality): px4 or ardupilot.",
+    ),
+]
+
+
+@dataclass
+class UploadJob:
+    """Everything `upload` needs, already validated; tests build it directly."""
+
+    source: Path
+    url: str
+    out_dir: Path
+    start: bool = False
+    on_abort: str = "rtl"
+    home_tolerance_m: float = 5.0
+    connect_timeout_s: float = 30.0
+    ready_timeout_s: float = 120.0
+    arm_timeout_s: float = 90.0
+    live: bool = True
+    forced: str | None = None
+    mission_options: Any = None  # MissionOptions for a field
+    route: Any = None  # GeoRoute of a freshly planned field
+    plan_summary: dict[str, Any] | None = None  # its summary.json figures, for upload.json
+    loaded: Any = None  # Mission from a .plan
+    speedup: float = 1.0
+    monitor_timeout_s: float | None = None
+    echo: Callable[[str], None] = field(default=print)
+
+
+@dataclass
+class UploadResult:
+    exit_code: int
+    verification: dict[str, Any] | None = None
+    report: dict[str, Any] | None = None
+    out_dir: Path | None = None
+
+
+def _mission_for(job: UploadJob, dialect: str) -> Any:
+    """The mission in the vehicle's dialect: built from the plan, or the loaded file checked."""
+    from gcs_planner.mission import build_mission, load_mission_file
+
+    if job.route is not None:
+        return build_mission(job.route, job.mission_options, dialect)  # type: ignore[arg-type]
+    if job.source.suffix.lower() == ".waypoints":
+        mission = load_mission_file(job.source, dialect)  # type: ignore[arg-type]
+    else:
+        mission = job.loaded if job.loaded is not None else load_mission_file(job.source)
+        if mission.dialect != dialect:
+            raise VehicleError(
+                f"{job.source.name} is a {mission.dialect} plan but the vehicle is {dialect}; "
+                "re-export it for this autopilot"
+            )
+    if mission.home_lat == 0 and mission.home_lon == 0:
+        raise MissionFileError(
+            f"{job.source.name} has no planned home (home row / plannedHomePosition is 0, 0)"
+        )
+    return mission
+
+
+def _reference(job: UploadJob, mission: Any) -> Any:
+    from gcs_planner.vehicle.flight_report import ref_from_mission, ref_from_route
+
+    if job.route is not None:
+        return ref_from_route(job.route, mission, job.mission_options.acceptance_radius_m)
+    return ref_from_mission(mission)
+
+
+def summarize(planned: Any, waypoints: int) -> dict[str, Any]:
+    """The summary.json figures worth keeping in upload.json."""
+    from gcs_planner.report import plan_summary
+
+    s = plan_summary(planned.plan, planned.safety, waypoints=waypoints, extra=planned.choice)
+    keep = (
+        "path_length_m",
+        "checkpoints",
+        "relocated",
+        "coverage_loss_pct",
+        "min_clearance_m",
+        "safety_margin_m",
+        "seed",
+        "search_radius_m",
+        "d_weight",
+    )
+    return {k: s[k] for k in keep if k in s}
+
+
+async def run_upload(job: UploadJob) -> UploadResult:
+    """The upload (and flight) sequence against `job.url`. Raises GcsError for the CLI's error line."""
+    from gcs_planner.vehicle.connect import connect, setup_rates, wait_ready
+    from gcs_planner.vehicle.display import FlightStatus, make_display
+    from gcs_planner.vehicle.flight_report import build_report, report_lines
+    from gcs_planner.vehicle.fly import FlyOptions, fly_mission
+    from gcs_planner.vehicle.home_check import check_home
+    from gcs_planner.vehicle.record import Recorder
+    from gcs_planner.vehicle.transfer import UploadFailed, compact_fence, fence_too_big, upload_and_verify
+
+    echo = job.echo
+    rec = Recorder(job.out_dir)
+    async with connect(job.url, job.connect_timeout_s, job.forced, warn=echo) as v:  # type: ignore[arg-type]
+        echo(f"connected to {v.autopilot} (heartbeat: {v.autopilot_reported}) at {job.url}")
+        mission = _mission_for(job, v.autopilot)
+        rec.start(
+            mission, url=job.url, autopilot=v.autopilot, source=str(job.source), plan_summary=job.plan_summary
+        )
+        echo(f"wrote {job.out_dir}/mission.plan, upload.json")
+        for line in await setup_rates(v):
+            echo(f"warning: telemetry rate refused: {line}")
+        ready = await wait_ready(v, job.ready_timeout_s, echo)
+        planned_home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
+        try:
+            hc = check_home(
+                planned_home, (ready.home_lat, ready.home_lon, ready.home_amsl_m), job.home_tolerance_m
+            )
+        except VehicleError as exc:
+            rec.update(verification={"ok": False, "state": "not uploaded", "error": str(exc)})
+            raise
+        rec.update(home_check=hc.as_dict())
+        try:
+            ver = await upload_and_verify(v, mission, echo)
+        except UploadFailed as exc:
+            smaller = compact_fence(mission, _reference(job, mission).path) if fence_too_big(exc) else None
+            if smaller is None:
+                rec.update(verification={"state": "failed", **exc.verification.as_dict()})
+                raise
+            n0, n1 = (sum(len(p.vertices) for p in m.fence) for m in (mission, smaller))
+            echo(
+                f"warning: the vehicle has no room for {n0} fence vertices ({exc.verification.error}); "
+                f"retrying with round exclusion zones as enclosing octagons ({n1} vertices, zones only grow)"
+            )
+            mission = smaller
+            rec.start(
+                mission,
+                url=job.url,
+                autopilot=v.autopilot,
+                source=str(job.source),
+                plan_summary=job.plan_summary,
+            )
+            rec.update(home_check=hc.as_dict(), fence_compacted={"from_vertices": n0, "to_vertices": n1})
+            try:
+                ver = await upload_and_verify(v, mission, echo)
+            except UploadFailed as exc2:
+                rec.update(verification={"state": "failed", **exc2.verification.as_dict()})
+                raise
+        rec.update(verification={"state": "verified", **ver.as_dict()})
+        echo(
+            f"verified: the vehicle holds exactly the {ver.mission_items} mission items and "
+            f"{ver.fence_items} fence vertices sent"
+        )
+        if not job.start:
+            echo("not started (pass --start to fly)")
+            return UploadResult(0, ver.as_dict(), None, job.out_dir)
+        ref = _reference(job, mission)
+        status = FlightStatus(total_items=len(mission.items))
+        display = make_display(status, job.live)
+        opts = FlyOptions(
+            on_abort=job.on_abort,
+            arm_timeout_s=job.arm_timeout_s,
+            monitor_timeout_s=job.monitor_timeout_s,
+            speedup=job.speedup,
+        )
+        log = await fly_mission(v, ref, opts, display, status)
+        report = build_report(ref, log.track, log.outcome)
+        rec.flight(log.track, report)
+        for line in report_lines(report):
+            echo(line)
+        echo(f"wrote {job.out_dir}/flight.json, flight.geojson")
+        code = (
+            0
+            if report["completed"]
+            else (130 if log.outcome.aborted and "Ctrl-C" in log.outcome.reason else 4)
+        )
+        if code == 4:
+            echo(f"error: flight not completed: {report['reason'] or 'vehicle did not land and disarm'}")
+        return UploadResult(code, ver.as_dict(), report, job.out_dir)
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def run_sitl_upload(
+    job: UploadJob, autopilot: str, sim_overrides: dict[str, Any] | None = None
+) -> UploadResult:
+    """Start the bundled simulated vehicle at the planned home, run the job against it, stop it."""
+    from sitl import SimConfig, SimVehicle
+
+    mission = _mission_for(job, autopilot)
+    port = free_udp_port()
+    home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
+    cfg = SimConfig(
+        home=home,
+        autopilot=autopilot,
+        speedup=job.speedup,
+        udp_target=("127.0.0.1", port),
+        **(sim_overrides or {}),
+    )
+    job.url = f"udpin://127.0.0.1:{port}"
+    if job.monitor_timeout_s is None:
+        ref = _reference(job, mission)
+        job.monitor_timeout_s = 60.0 + 3.0 * (ref.planned_time_s + 120.0) / job.speedup
+    job.echo(
+        f"sitl: simulated {autopilot} vehicle at {home[0]:.7f}, {home[1]:.7f}, {home[2]:g} m AMSL, "
+        f"speedup {job.speedup:g}, {job.url}"
+    )
+    vehicle = SimVehicle(cfg).start()
+    try:
+        return asyncio.run(run_upload(job))
+    finally:
+        vehicle.stop()
+        job.out_dir.mkdir(parents=True, exist_ok=True)
+        events = "\n".join(vehicle.autopilot.events) + "\n"
+        from gcs_planner.mission.export import write_atomic
+
+        write_atomic(job.out_dir / "sitl-events.log", events)
+
+
+def _plan(
+    source: Path,
+    plan_kw: dict[str, Any],
+    pick: str,
+    max_loss: float | None,
+    sweep: bool,
+    fix: bool,
+    overrides: dict[str, Any],
+) -> Any:
+    from gcs_planner.pipeline import plan_field
+
+    return plan_field(
+        source,
+        plan_kw["options"],
+        fix=fix,
+        pick=pick,
+        max_coverage_loss=max_loss,
+        sweep_weight=sweep,
+        **overrides,
+    )
+
+
+def register(app: typer.Typer) -> None:
+    """Add `upload` and `sitl` to the gcs-plan app (cli.py calls this; the import here avoids a cycle)."""
+    from gcs_planner.cli import (
+        AcceptOpt,
+        AltOpt,
+        CameraOpt,
+        CellOpt,
+        CovOpt,
+        EndOpt,
+        FenceOpt,
+        FixOpt,
+        GimbalOpt,
+        GroupOpt,
+        HoldOpt,
+        MarginOpt,
+        MaxLossOpt,
+        PickOpt,
+        PlannerOpt,
+        PopOpt,
+        SearchOpt,
+        SeedOpt,
+        SpeedOpt,
+        StallOpt,
+        TimeOpt,
+        WeightOpt,
+        _mission_options,
+        _plan_options,
+        reports_errors,
+    )
+
+    @app.command()
+    @reports_errors
+    def upload(
+        source: SourceArg,
+        connect: ConnectOpt = None,
+        sitl: SitlOpt = False,
+        output: OutOpt = None,
+        start: StartOpt = False,
+        on_abort: AbortOpt = "rtl",
+        home_tolerance_m: HomeTolOpt = 5.0,
+        connect_timeout_s: ConnTimeoutOpt = 30.0,
+        ready_timeout_s: ReadyTimeoutOpt = 120.0,
+        arm_timeout_s: ArmTimeoutOpt = 90.0,
+        no_live: NoLiveOpt = False,
+        speedup: SpeedupOpt = 20.0,
+        autopilot: ForceAutopilotOpt = None,
+        fix: FixOpt = False,
+        seed: SeedOpt = 0,
+        time_limit_s: TimeOpt = 10.0,
+        path_planner: PlannerOpt = "grid",
+        pick: PickOpt = "knee",
+        max_coverage_loss: MaxLossOpt = None,
+        d_weight: WeightOpt = None,
+        population: PopOpt = 20,
+        group_size: GroupOpt = 5,
+        stall_generations: StallOpt = None,
+        hold_s: HoldOpt = 2.0,
+        acceptance_radius_m: AcceptOpt = 2.0,
+        end: EndOpt = "rtl",
+        camera: CameraOpt = "none",
+        gimbal_pitch_deg: GimbalOpt = None,
+        fence: FenceOpt = True,
+        altitude_m: AltOpt = None,
+        speed_m_s: SpeedOpt = None,
+        cell_m: CellOpt = None,
+        safety_margin_m: MarginOpt = None,
+        coverage_radius_m: CovOpt = None,
+        search_radius_m: SearchOpt = None,
+    ) -> None:
+        """Upload a planned field (or a .plan/.waypoints) to a vehicle, verify it, and optionally fly it."""
+        from gcs_planner.mission import load_mission_file
+        from gcs_planner.vehicle.home_check import check_tolerance
+
+        if (connect is None) == (not sitl):
+            raise OptionError("pass exactly one of --connect URL or --sitl")
+        if on_abort not in ("rtl", "hold", "land"):
+            raise OptionError(f"--on-abort: {on_abort!r} is not one of rtl, hold, land")
+        if autopilot is not None and autopilot not in ("px4", "ardupilot"):
+            raise OptionError(f"--autopilot: {autopilot!r} is not one of px4, ardupilot")
+        for name, value in (
+            ("--connect-timeout-s", connect_timeout_s),
+            ("--ready-timeout-s", ready_timeout_s),
+            ("--arm-timeout-s", arm_timeout_s),
+            ("--speedup", speedup),
+        ):
+            if not (math.isfinite(value) and value > 0):
+                raise OptionError(f"{name}: must be positive, got {value}")
+        check_tolerance(home_tolerance_m)
+        if not source.is_file():
+            raise OptionError(f"{source}: no such file")
+        suffix = source.suffix.lower()
+        job = UploadJob(
+            source=source,
+            url=connect or "",
+            out_dir=output or Path("out") / f"{'sitl' if sitl else 'upload'}-{source.stem}",
+            start=start or sitl,
+            on_abort=on_abort,
+            home_tolerance_m=home_tolerance_m,
+            connect_timeout_s=connect_timeout_s,
+            ready_timeout_s=ready_timeout_s,
+            arm_timeout_s=arm_timeout_s,
+            live=not no_live,
+            forced=autopilot,
+            speedup=speedup if sitl else 1.0,
+            echo=typer.echo,
+        )
+        if suffix in (".geojson", ".json"):
+            job.mission_options = _mission_options(
+                hold_s, acceptance_radius_m, end, camera, gimbal_pitch_deg, fence, autopilot or "px4"
+            )
+            options = _plan_options(
+                seed, time_limit_s, path_planner, d_weight, population, group_size, stall_generations
+            )
+            overrides = dict(
+                altitude_m=altitude_m,
+                speed_m_s=speed_m_s,
+                cell_m=cell_m,
+                safety_margin_m=safety_margin_m,
+                coverage_radius_m=coverage_radius_m,
+                search_radius_m=search_radius_m,
+            )
+            typer.echo(f"planning {source} ...")
+            planned = _plan(
+                source, {"options": options}, pick, max_coverage_loss, d_weight is None, fix, overrides
+            )
+            job.route = planned.route
+            job.plan_summary = summarize(planned, len(planned.route.path))
+            p = planned.plan
+            typer.echo(
+                f"planned {len(p.order)} checkpoints ({int(p.relocated.sum())} relocated), "
+                f"path {p.length_m:.1f} m "
+                f"in {planned.elapsed_s:.1f} s"
+            )
+        elif suffix == ".plan":
+            job.loaded = load_mission_file(source)
+        elif suffix != ".waypoints":
+            raise OptionError(f"{source.name}: upload takes a field .geojson, a .plan or a .waypoints")
+        typer.echo(f"record directory: {job.out_dir}")
+        if sitl:
+            personality = autopilot or (job.loaded.dialect if job.loaded is not None else None)
+            personality = personality or ("ardupilot" if suffix == ".waypoints" else "px4")
+            result = run_sitl_upload(job, personality)
+        else:
+            result = asyncio.run(run_upload(job))
+        if result.exit_code:
+            raise typer.Exit(result.exit_code)
+
+    @app.command(
+        context_settings={"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []},
+        add_help_option=False,
+    )
+    def sitl(ctx: typer.Context) -> None:
+        """Run the simulated vehicle in the foreground (same options as `python -m sitl`; --help for them)."""
+        from sitl.__main__ import build_parser, main
+
+        args = list(ctx.args)
+        ns, _ = build_parser().parse_known_args(args)
+        if ns.bind_host not in ("127.0.0.1", "localhost", "::1") or ns.udp_bind[0] not in (
+            "127.0.0.1",
+            "localhost",
+        ):
+            typer.echo(
+                "error: gcs-plan sitl binds to loopback only (--bind-host / --udp-bind 127.0.0.1)", err=True
+            )
+            raise typer.Exit(2)
+        raise typer.Exit(main(args))
+
+
+__all__ = ["UploadJob", "UploadResult", "register", "run_sitl_upload", "run_upload"]

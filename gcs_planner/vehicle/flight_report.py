@@ -1,0 +1,356 @@
+"""Post-flight report computed from the logged track, not from what the autopilot claims.
+
+"Reached" means the track's closest approach to a checkpoint (or its relocation) is within the
+acceptance radius: the track is the polyline through the GLOBAL_POSITION_INT samples, so a
+sample-rate gap does not hide a pass. Geometry is done in the field's local ENU frame
+(`gcs_planner.frame.Frame` at home) with shapely; only airborne samples (> 1 m above home) count
+for checkpoints and cross-track, every sample counts for obstacles and the boundary.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from shapely.geometry import LineString, Point, Polygon
+
+from gcs_planner.frame import Frame
+from gcs_planner.georoute import GeoRoute
+from gcs_planner.mission.items import (
+    _GLOBAL_FRAMES,
+    CMD_NAV_LAND,
+    CMD_NAV_LOITER_UNLIM,
+    CMD_NAV_RETURN_TO_LAUNCH,
+    CMD_NAV_TAKEOFF,
+    CMD_NAV_WAYPOINT,
+    Mission,
+    deg_to_e7,
+)
+
+LatLon = tuple[float, float]
+AIRBORNE_M = 1.0  # above home: below this the vehicle is taking off or landing at home
+_POSITIONAL = frozenset({CMD_NAV_WAYPOINT, CMD_NAV_LOITER_UNLIM, CMD_NAV_LAND, CMD_NAV_TAKEOFF})
+
+
+@dataclass(frozen=True)
+class TrackPoint:
+    t_s: float  # vehicle time (time_boot_ms / 1000): simulated seconds under a speed-up
+    wall_s: float  # monotonic wall seconds since the flight started
+    lat: float
+    lon: float
+    rel_alt_m: float
+    amsl_m: float
+    ground_speed_m_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    name: str
+    lat: float
+    lon: float
+    seq: int  # mission item that flies it (-1: not found)
+    radius_m: float
+    relocated: bool = False
+    original: LatLon | None = None
+
+
+@dataclass(frozen=True)
+class NavPoint:
+    seq: int
+    lat: float
+    lon: float
+    hold_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class FlightRef:
+    """What the flight was meant to be: checkpoints, planned path, boundary and raw obstacles."""
+
+    home: tuple[float, float, float]
+    checkpoints: tuple[Checkpoint, ...]
+    path: tuple[LatLon, ...]  # planned horizontal path, home first, home last when it returns
+    nav: tuple[NavPoint, ...]  # positional mission items in order (for remaining distance)
+    speed_m_s: float
+    altitude_m: float
+    boundary: tuple[LatLon, ...] | None = None
+    obstacles: tuple[tuple[LatLon, ...], ...] = ()
+    obstacle_names: tuple[str, ...] = ()
+    returns_home: bool = True
+    frame: Frame = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "frame", Frame(self.home[0], self.home[1], 0.0))
+
+    def xy(self, latlon: Sequence[LatLon]) -> np.ndarray:
+        if not latlon:
+            return np.zeros((0, 2))
+        arr = np.asarray(latlon, dtype=float)
+        return self.frame.xy(arr[:, 0], arr[:, 1])
+
+    @property
+    def planned_length_m(self) -> float:
+        xy = self.xy(self.path)
+        return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+
+    @property
+    def planned_time_s(self) -> float:
+        """Horizontal legs at cruise speed plus holds (climb, descent, acceleration not included)."""
+        holds = sum(n.hold_s for n in self.nav)
+        return self.planned_length_m / self.speed_m_s + holds if self.speed_m_s > 0 else math.nan
+
+
+def _nav_points(mission: Mission) -> tuple[list[NavPoint], bool]:
+    nav, rtl = [], False
+    items = mission.flight_items
+    for it in items:
+        if it.command in _POSITIONAL and it.frame in _GLOBAL_FRAMES and (it.x_int or it.y_int):
+            hold = it.param1 if it.command == CMD_NAV_WAYPOINT and math.isfinite(it.param1) else 0.0
+            nav.append(NavPoint(it.seq, it.x, it.y, hold))
+        elif it.command == CMD_NAV_RETURN_TO_LAUNCH:
+            rtl = True
+            nav.append(NavPoint(it.seq, mission.home_lat, mission.home_lon, 0.0))
+    return nav, rtl
+
+
+def _radius(mission: Mission, seq: int, default: float) -> float:
+    it = mission.items[seq] if 0 <= seq < len(mission.items) else None
+    if it is not None and it.command == CMD_NAV_WAYPOINT and math.isfinite(it.param2) and it.param2 > 0:
+        return float(it.param2)
+    return default
+
+
+def ref_from_route(route: GeoRoute, mission: Mission, acceptance_radius_m: float) -> FlightRef:
+    """The reference of a freshly planned field: its visits, path, boundary and raw obstacles."""
+    nav, rtl = _nav_points(mission)
+    by_pos: dict[tuple[int, int], list[int]] = {}
+    for n in nav:
+        by_pos.setdefault((deg_to_e7(n.lat), deg_to_e7(n.lon)), []).append(n.seq)
+    cps = []
+    for v in route.visits:
+        seqs = by_pos.get((deg_to_e7(v.lat), deg_to_e7(v.lon)), [-1])
+        seq = seqs.pop(0) if len(seqs) > 1 else seqs[0]
+        original = (v.original_lat, v.original_lon) if v.relocated and v.original_lat is not None else None
+        cps.append(
+            Checkpoint(
+                v.name, v.lat, v.lon, seq, _radius(mission, seq, acceptance_radius_m), v.relocated, original
+            )  # type: ignore[arg-type]
+        )
+    home = (route.home_lat, route.home_lon)
+    path = list(route.path)
+    if path[0] != home:
+        path.insert(0, home)
+    if rtl and path[-1] != home:
+        path.append(home)
+    return FlightRef(
+        home=(route.home_lat, route.home_lon, route.home_amsl_m),
+        checkpoints=tuple(cps),
+        path=tuple(path),
+        nav=tuple(nav),
+        speed_m_s=route.speed_m_s,
+        altitude_m=route.altitude_m,
+        boundary=route.boundary,
+        obstacles=route.obstacles,
+        obstacle_names=route.obstacle_names,
+        returns_home=rtl,
+    )
+
+
+def ref_from_mission(mission: Mission, acceptance_radius_m: float = 2.0) -> FlightRef:
+    """Reference of an uploaded .plan / .waypoints: checkpoints are the waypoints with a hold
+    (the tool's stop points), or every waypoint when none holds; fence polygons give the
+    boundary (inclusion) and obstacles (exclusion)."""
+    nav, rtl = _nav_points(mission)
+    wps = [n for n in nav if mission.items[n.seq].command == CMD_NAV_WAYPOINT]
+    stops = [n for n in wps if n.hold_s > 0] or wps
+    cps = tuple(
+        Checkpoint(f"item {n.seq}", n.lat, n.lon, n.seq, _radius(mission, n.seq, acceptance_radius_m))
+        for n in stops
+    )
+    home = (mission.home_lat, mission.home_lon)
+    path = [home, *((n.lat, n.lon) for n in nav)]
+    inc = [p.vertices for p in mission.fence if p.inclusion]
+    exc = [p.vertices for p in mission.fence if not p.inclusion]
+    alts = [it.z for it in mission.flight_items if it.command == CMD_NAV_WAYPOINT]
+    return FlightRef(
+        home=(mission.home_lat, mission.home_lon, mission.home_amsl_m),
+        checkpoints=cps,
+        path=tuple(path),
+        nav=tuple(nav),
+        speed_m_s=float(mission.cruise_speed_m_s) or 5.0,
+        altitude_m=max(alts) if alts else 0.0,
+        boundary=inc[0] if inc else None,
+        obstacles=tuple(exc),
+        obstacle_names=tuple(f"fence exclusion {i + 1}" for i in range(len(exc))),
+        returns_home=rtl,
+    )
+
+
+@dataclass
+class FlightOutcome:
+    """How the flight ended, as fly.py saw it."""
+
+    completed: bool = False  # mission done, landed and disarmed
+    landed: bool = False
+    disarmed: bool = False
+    aborted: str | None = None  # rtl / hold / land when Ctrl-C or a timeout interrupted the mission
+    abort_confirmed: bool = False
+    abort_detail: str = ""
+    reason: str = ""
+    link_losses: list[tuple[float, float]] = field(default_factory=list)  # (start, duration) wall s
+    statustext: list[str] = field(default_factory=list)
+    max_progress: tuple[int, int] = (0, 0)
+    reached_reported: int = 0  # MISSION_ITEM_REACHED-based progress, for comparison only
+
+
+def _r(x: float, nd: int = 2) -> float | None:
+    return round(float(x), nd) if math.isfinite(x) else None
+
+
+def build_report(ref: FlightRef, track: Sequence[TrackPoint], outcome: FlightOutcome) -> dict[str, Any]:
+    """flight.json: per-checkpoint reach, cross-track, obstacle/boundary, length/time, link loss."""
+    pts = [(p.lat, p.lon) for p in track]
+    xy = ref.xy(pts)
+    air = np.array([p.rel_alt_m > AIRBORNE_M for p in track], dtype=bool)
+    air_xy = xy[air] if len(xy) else xy
+    air_wall = np.array([p.wall_s for p in track])[air] if len(track) else np.zeros(0)
+    observed = _observed_lines(air_xy, air_wall)
+    gaps = len(observed) > 1
+    cps = []
+    for cp in ref.checkpoints:
+        c = Point(ref.xy([(cp.lat, cp.lon)])[0])
+        d = min((line.distance(c) for line in observed), default=math.inf)
+        reached = bool(d <= cp.radius_m)
+        entry: dict[str, Any] = {
+            "name": cp.name,
+            "lat": cp.lat,
+            "lon": cp.lon,
+            "mission_seq": cp.seq,
+            "relocated": cp.relocated,
+            "acceptance_radius_m": cp.radius_m,
+            "closest_m": _r(d),
+            "reached": reached,
+            # not seen within the radius, but the track has holes (link lost): cannot say "missed"
+            "status": "reached" if reached else ("unverified" if gaps else "missed"),
+        }
+        if cp.original is not None:
+            entry["original"] = list(cp.original)
+        cps.append(entry)
+    planned = LineString(ref.xy(ref.path)) if len(ref.path) > 1 else None
+    cross = 0.0
+    if planned is not None and len(air_xy):
+        cross = max(planned.distance(Point(p)) for p in air_xy)
+    whole = _line(xy)
+    obstacles = []
+    for ring, name in zip(ref.obstacles, ref.obstacle_names or [""] * len(ref.obstacles), strict=False):
+        poly = Polygon(ref.xy(ring))
+        inside = whole.intersection(poly).length if whole is not None else 0.0
+        points_in = any(poly.contains(Point(p)) for p in xy)
+        obstacles.append(
+            {"name": name, "entered": bool(inside > 0 or points_in), "inside_length_m": _r(inside)}
+        )
+    boundary: dict[str, Any] | None = None
+    if ref.boundary is not None:
+        poly = Polygon(ref.xy(ref.boundary))
+        outside = max(
+            (poly.exterior.distance(Point(p)) for p in xy if not poly.covers(Point(p))), default=0.0
+        )
+        boundary = {"left": bool(outside > 0.1), "max_outside_m": _r(outside)}
+    flown = float(np.hypot(*np.diff(air_xy, axis=0).T).sum()) if len(air_xy) > 1 else 0.0
+    air_t = [p.t_s for p, a in zip(track, air, strict=True) if a]
+    flight_time = (air_t[-1] - air_t[0]) if len(air_t) > 1 else 0.0
+    total_t = (track[-1].t_s - track[0].t_s) if len(track) > 1 else 0.0
+    reached = sum(c["reached"] for c in cps)
+    lost = sum(d for _s, d in outcome.link_losses)
+    return {
+        "completed": outcome.completed,
+        "landed": outcome.landed,
+        "disarmed": outcome.disarmed,
+        "aborted": outcome.aborted,
+        "abort_confirmed": outcome.abort_confirmed,
+        "abort_detail": outcome.abort_detail,
+        "reason": outcome.reason,
+        "checkpoints_total": len(cps),
+        "checkpoints_reached": reached,
+        "all_checkpoints_reached": reached == len(cps),
+        "checkpoints_missed": sum(c["status"] == "missed" for c in cps),
+        "checkpoints_unverified": sum(c["status"] == "unverified" for c in cps),
+        "checkpoints": cps,
+        "max_cross_track_m": _r(cross),
+        "obstacles_entered": [o["name"] for o in obstacles if o["entered"]],
+        "obstacles": obstacles,
+        "boundary": boundary,
+        "left_boundary": bool(boundary and boundary["left"]),
+        "flown_length_m": _r(flown, 1),
+        "planned_length_m": _r(ref.planned_length_m, 1),
+        "airborne_time_s": _r(flight_time, 1),
+        "track_time_s": _r(total_t, 1),
+        "planned_time_s": _r(ref.planned_time_s, 1),
+        "planned_time_note": "horizontal legs at cruise speed plus holds; climb/descent excluded",
+        "track_samples": len(track),
+        "link_lost_total_s": _r(lost, 1),
+        "link_losses": [{"at_s": _r(s, 1), "for_s": _r(d, 1)} for s, d in outcome.link_losses],
+        "mission_progress_max": list(outcome.max_progress),
+        "statustext": outcome.statustext[-50:],
+    }
+
+
+GAP_S = 1.0  # wall seconds without a sample: the link was lost there, do not interpolate across
+
+
+def _observed_lines(xy: np.ndarray, wall: np.ndarray) -> list[LineString]:
+    """The track split at sample gaps, so a checkpoint passed during a link loss is not 'seen'."""
+    if len(xy) == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(wall) > GAP_S) + 1
+    return [line for part in np.split(xy, cuts) if (line := _line(part)) is not None]
+
+
+def _line(xy: np.ndarray) -> LineString | None:
+    if len(xy) == 0:
+        return None
+    if len(xy) == 1:
+        return LineString([xy[0], xy[0]])
+    return LineString(xy)
+
+
+def report_lines(report: dict[str, Any]) -> list[str]:
+    """The human-readable summary printed after a flight."""
+    status = (
+        "completed"
+        if report["completed"]
+        else (f"aborted ({report['aborted']})" if report["aborted"] else "incomplete")
+    )
+    lines = [
+        f"flight {status}: landed {'yes' if report['landed'] else 'no'}, "
+        f"disarmed {'yes' if report['disarmed'] else 'no'}"
+        + (f" — {report['reason']}" if report["reason"] else ""),
+        "checkpoints reached (track within acceptance radius): "
+        f"{report['checkpoints_reached']}/{report['checkpoints_total']}",
+    ]
+    if report["checkpoints_unverified"]:
+        lines.append(f"  {report['checkpoints_unverified']} unverified: no track while the link was lost")
+    missed = [c for c in report["checkpoints"] if c["status"] == "missed"]
+    for c in missed[:10]:
+        lines.append(f"  missed {c['name']}: closest {c['closest_m']} m > {c['acceptance_radius_m']} m")
+    lines.append(f"max cross-track distance from the planned path: {report['max_cross_track_m']} m")
+    ob = report["obstacles_entered"]
+    lines.append(
+        f"obstacles entered: {', '.join(ob) if ob else 'none'}; "
+        f"left the boundary: {'YES' if report['left_boundary'] else 'no'}"
+    )
+    lines.append(
+        f"flown {report['flown_length_m']} m vs planned {report['planned_length_m']} m; "
+        f"airborne {report['airborne_time_s']} s vs planned {report['planned_time_s']} s (vehicle time)"
+    )
+    losses = report["link_losses"]
+    lines.append(
+        f"link lost: {report['link_lost_total_s']} s in {len(losses)} outage(s)"
+        if losses
+        else "link lost: never"
+    )
+    if report["aborted"]:
+        lines.append(f"abort: {report['abort_detail']}")
+    return lines

@@ -1,0 +1,373 @@
+"""Arm, start, watch until landed and disarmed; Ctrl-C commands the abort action and confirms it.
+
+MAVSDK-example shape: small watcher tasks write into FlightStatus / the track, the main loop only
+decides. Facts designed for (real ArduCopter 4.7 + MAVSDK 4.1, reproduced by the sim): arming is
+refused in AUTO/RTL/LAND/BRAKE, so switch to GUIDED first; pre-arm can take ~40 s after boot, so
+retry arming with the STATUSTEXT reason; mission progress needs MISSION_CURRENT (connect.py asks);
+the mode stays AUTO during the mission's RTL item, so "done" is landed + disarmed, not a mode.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import itertools
+import json
+import math
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from gcs_planner.errors import VehicleError
+from gcs_planner.vehicle.connect import MAV_RESULT_NAMES, Vehicle
+from gcs_planner.vehicle.display import Display, FlightStatus, mode_name
+from gcs_planner.vehicle.flight_report import AIRBORNE_M, FlightOutcome, FlightRef, TrackPoint
+from gcs_planner.vehicle.home_check import distance_m
+
+MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+MAV_MODE_FLAG_SAFETY_ARMED = 128
+AP_GUIDED = 4
+AP_NOT_ARMABLE = {3, 6, 7, 9, 17, 21}  # AUTO, RTL, CIRCLE, LAND, BRAKE, SMART_RTL
+# abort action -> (PX4 (main, sub), ArduCopter mode)
+ABORT_MODES = {"rtl": ((4, 5), 6), "land": ((4, 6), 9), "hold": ((4, 3), 17)}
+ARM_WORDS = ("arm", "prearm", "preflight", "denied", "fail", "not ready")
+
+
+@dataclass
+class FlyOptions:
+    on_abort: str = "rtl"
+    arm_timeout_s: float = 90.0  # pre-arm after boot takes ~40 s on ArduCopter at 1x
+    monitor_timeout_s: float | None = None  # wall s; None = watch until landed (real vehicles)
+    abort_timeout_s: float = 600.0  # wall s to confirm the abort (mode change, then landed)
+    speedup: float = 1.0  # only for the ETA in wall seconds
+
+
+@dataclass
+class FlightLog:
+    track: list[TrackPoint] = field(default_factory=list)
+    outcome: FlightOutcome = field(default_factory=FlightOutcome)
+
+
+class _Watch:
+    """Telemetry watchers feeding FlightStatus and the track."""
+
+    def __init__(self, v: Vehicle, ref: FlightRef, status: FlightStatus, display: Display) -> None:
+        self.v, self.ref, self.s, self.display = v, ref, status, display
+        self.log = FlightLog()
+        self.t0 = time.monotonic()
+        self.in_air_seen = False
+        self.landed_state = "UNKNOWN"
+        self.armed = False
+        self.texts: list[str] = []
+        self.reached: set[int] = set()
+        self._last_xy: tuple[float, float] | None = None
+        self._cps = [(c.lat, c.lon, c.radius_m) for c in ref.checkpoints]
+
+    def start(self) -> None:
+        v = self.v
+        for coro in (
+            self._track(),
+            self._progress(),
+            self._armed(),
+            self._landed(),
+            self._battery(),
+            self._texts(),
+            self._link(),
+        ):
+            v.spawn(coro)
+
+    async def _track(self) -> None:
+        async for msg in self.v.direct.subscribe_message("GLOBAL_POSITION_INT"):
+            if msg.system_id != self.v.sysid:
+                continue
+            f = json.loads(msg.fields_json)
+            lat, lon = f["lat"] / 1e7, f["lon"] / 1e7
+            if lat == 0 and lon == 0:
+                continue
+            gs = math.hypot(f.get("vx", 0), f.get("vy", 0)) / 100.0
+            p = TrackPoint(
+                f["time_boot_ms"] / 1000.0,
+                time.monotonic() - self.t0,
+                lat,
+                lon,
+                f["relative_alt"] / 1000.0,
+                f["alt"] / 1000.0,
+                gs,
+            )
+            self.log.track.append(p)
+            self._on_position(p)
+
+    def _on_position(self, p: TrackPoint) -> None:
+        s = self.s
+        s.rel_alt_m, s.ground_speed_m_s = p.rel_alt_m, p.ground_speed_m_s
+        if p.rel_alt_m > AIRBORNE_M:
+            self.in_air_seen = True
+            if self._last_xy is not None:
+                s.flown_m += distance_m(self._last_xy[0], self._last_xy[1], p.lat, p.lon)
+            self._last_xy = (p.lat, p.lon)
+            for i, (la, lo, r) in enumerate(self._cps):
+                if i not in self.reached and distance_m(la, lo, p.lat, p.lon) <= r:
+                    self.reached.add(i)
+            s.checkpoints_done = len(self.reached)
+        self._remaining(p)
+
+    def _remaining(self, p: TrackPoint) -> None:
+        ended = self.log.outcome.max_progress[0] > self.s.current_item  # ArduPilot goes back to 0
+        nav = [] if ended else [n for n in self.ref.nav if n.seq >= self.s.current_item]
+        if not nav:
+            self.s.remaining_m, self.s.eta_s = 0.0, 0.0
+            return
+        d = distance_m(p.lat, p.lon, nav[0].lat, nav[0].lon)
+        for a, b in itertools.pairwise(nav):
+            d += distance_m(a.lat, a.lon, b.lat, b.lon)
+        holds = sum(n.hold_s for n in nav)
+        self.s.remaining_m = d
+        self.s.eta_s = d / self.ref.speed_m_s + holds if self.ref.speed_m_s > 0 else math.nan
+
+    async def _progress(self) -> None:
+        async for pr in self.v.mission.subscribe_mission_progress():
+            self.s.current_item, self.s.total_items = pr.current, pr.total
+            o = self.log.outcome
+            if pr.current > o.max_progress[0]:
+                o.max_progress = (pr.current, pr.total)
+
+    async def _armed(self) -> None:
+        async for armed in self.v.tel.subscribe_armed():
+            if armed != self.armed:
+                self.display.event(f"{'armed' if armed else 'disarmed'}")
+            self.armed = self.s.armed = armed
+
+    async def _landed(self) -> None:
+        async for st in self.v.tel.subscribe_landed_state():
+            self.landed_state = self.s.landed_state = st.name
+            if st.name == "IN_AIR":
+                self.in_air_seen = True
+
+    async def _battery(self) -> None:
+        async for b in self.v.tel.subscribe_battery():
+            self.s.battery_pct, self.s.battery_v = b.remaining_percent, b.voltage_v
+
+    async def _texts(self) -> None:
+        async for st in self.v.tel.subscribe_status_text():
+            line = f"{st.type.name}: {st.text}"
+            self.texts.append(st.text)
+            self.log.outcome.statustext.append(line)
+            self.display.event(f"vehicle: {line}")
+
+    async def _link(self) -> None:
+        async for connected in self.v.system.is_connected_state():
+            now = time.monotonic()
+            if not connected and self.s.connected:
+                self.s.connected, self.s.lost_since = False, now
+                self.display.event("LINK LOST: the vehicle continues its mission on its own; still listening")
+            elif connected and not self.s.connected:
+                since = self.s.lost_since if self.s.lost_since is not None else now
+                lost = now - since
+                self.log.outcome.link_losses.append((since - self.t0, lost))
+                self.s.connected, self.s.lost_since = True, None
+                self.s.lost_total_s += lost
+                self.display.event(f"link back after {lost:.1f} s; monitoring resumed")
+
+    def close_open_loss(self) -> None:
+        if not self.s.connected and self.s.lost_since is not None:
+            now = time.monotonic()
+            self.log.outcome.link_losses.append((self.s.lost_since - self.t0, now - self.s.lost_since))
+
+    def mode(self) -> str:
+        return mode_name(self.v.autopilot, self.v.heartbeat.custom_mode)
+
+    def arm_reason(self) -> str:
+        for text in reversed(self.texts):
+            if any(w in text.lower() for w in ARM_WORDS):
+                return text
+        return ""
+
+
+def _mode_is(v: Vehicle, action: str) -> bool:
+    px4, ap = ABORT_MODES[action]
+    cm = v.heartbeat.custom_mode
+    if v.autopilot == "ardupilot":
+        return cm == ap or (action == "hold" and cm in (4, 5))  # GUIDED/LOITER also hold position
+    return ((cm >> 16) & 0xFF, (cm >> 24) & 0xFF) == px4
+
+
+async def _set_mode(v: Vehicle, action: str) -> int:
+    px4, ap = ABORT_MODES[action]
+    if v.autopilot == "ardupilot":
+        return await v.set_mode_custom(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ap)
+    return await v.set_mode_custom(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, *px4)
+
+
+async def _wait(cond: Callable[[], bool], timeout_s: float, step: float = 0.05) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > deadline:
+            return False
+        await asyncio.sleep(step)
+    return True
+
+
+async def _arm(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> None:
+    """GUIDED first on ArduPilot (not armable in AUTO/RTL/LAND/BRAKE); retry through pre-arm."""
+    from mavsdk.asyncio.plugins.action import ActionError
+
+    if v.autopilot == "ardupilot" and v.heartbeat.custom_mode in AP_NOT_ARMABLE:
+        display.event(f"switching {w.mode()} -> GUIDED to arm")
+        res = await v.set_mode_custom(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AP_GUIDED)
+        if res != 0 or not await _wait(lambda: v.heartbeat.custom_mode == AP_GUIDED, 5):
+            raise VehicleError(f"cannot switch to GUIDED for arming: {MAV_RESULT_NAMES.get(res, 'no ACK')}")
+    deadline = time.monotonic() + opts.arm_timeout_s
+    last_result, last_said = "", 0.0
+    while True:
+        try:
+            await v.action.arm()
+            return
+        except ActionError as exc:
+            last_result = exc.result.name
+        h = await v.tel.health()
+        missing = [
+            n
+            for n, ok in (
+                ("armable (pre-arm checks)", h.is_armable),
+                ("global position", h.is_global_position_ok),
+                ("home", h.is_home_position_ok),
+            )
+            if not ok
+        ]
+        reason = w.arm_reason() or ", ".join(missing) or last_result
+        now = time.monotonic()
+        if now > deadline:
+            raise VehicleError(
+                f"vehicle did not arm within {opts.arm_timeout_s:g} s: {last_result}"
+                + (f" ({reason})" if reason != last_result else "")
+            )
+        if now - last_said > 5:
+            display.event(f"arming refused ({last_result}): {reason}; retrying")
+            last_said = now
+        await asyncio.sleep(1.0)
+
+
+async def _arm_and_start(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> None:
+    """Arm then start at once (armed-on-ground auto-disarm is 10 s); retry if it disarmed first."""
+    from mavsdk.asyncio.plugins.mission_raw import MissionRawError
+
+    for attempt in range(3):
+        await _arm(v, w, opts, display)
+        try:
+            await v.mission.start_mission()
+        except MissionRawError as exc:
+            reason = w.arm_reason() or (w.texts[-1] if w.texts else "")
+            with contextlib.suppress(Exception):
+                await v.action.disarm()
+            raise VehicleError(
+                f"vehicle refused to start the mission: {exc.result.name} {reason}".strip()
+            ) from None
+        display.event("mission started")
+        took_off = await _wait(lambda: w.in_air_seen or not w.armed, 30)
+        if took_off and w.in_air_seen:
+            return
+        if attempt < 2:
+            display.event("vehicle disarmed before taking off; arming again")
+            await asyncio.sleep(0.5)
+    raise VehicleError("vehicle did not take off after 3 arm + start attempts")
+
+
+async def _abort(
+    v: Vehicle, w: _Watch, action: str, opts: FlyOptions, display: Display, stop: asyncio.Event
+) -> None:
+    """Command the abort action, confirm the mode change, then (rtl/land) wait for landed + disarmed."""
+    o = w.log.outcome
+    o.aborted = action
+    display.event(f"abort: commanding {action.upper()}")
+    res = -1
+    for _ in range(3):
+        res = await _set_mode(v, action)
+        if res == 0:
+            break
+    stop.clear()
+    confirmed = await _wait(lambda: _mode_is(v, action) or stop.is_set(), 10)
+    if not confirmed or stop.is_set():
+        ack = MAV_RESULT_NAMES.get(res, "no ACK")
+        o.abort_detail = f"{action.upper()} commanded ({ack}), mode change NOT confirmed (mode {w.mode()})"
+        display.event(o.abort_detail)
+        return
+    detail = f"{action.upper()} commanded and confirmed (mode {w.mode()})"
+    display.event(detail)
+    if action in ("rtl", "land"):
+        w.s.phase = f"abort: {action}"
+        landed = await _wait(
+            lambda: (not w.armed and w.landed_state == "ON_GROUND") or stop.is_set(),
+            opts.abort_timeout_s,
+            0.1,
+        )
+        if landed and not stop.is_set():
+            detail += "; landed and disarmed"
+            o.abort_confirmed = True
+        else:
+            detail += "; NOT yet landed (stopped watching)"
+    else:
+        o.abort_confirmed = True
+    o.abort_detail = detail
+    display.event(detail)
+
+
+async def fly_mission(
+    v: Vehicle, ref: FlightRef, opts: FlyOptions, display: Display, status: FlightStatus
+) -> FlightLog:
+    """Arm, start, monitor until landed and disarmed (or Ctrl-C -> abort action, or timeout)."""
+    w = _Watch(v, ref, status, display)
+    status.checkpoints_total = len(ref.checkpoints)
+    status.speedup = opts.speedup
+    w.start()
+    stop = asyncio.Event()  # set by Ctrl-C
+    loop = asyncio.get_running_loop()
+    with contextlib.suppress(NotImplementedError, RuntimeError):
+        loop.add_signal_handler(signal.SIGINT, stop.set)
+    display.start()
+    o = w.log.outcome
+    try:
+        await _wait(lambda: v.heartbeat.wall > 0, 3)
+        status.phase = "arming"
+        arm_task = asyncio.ensure_future(_arm_and_start(v, w, opts, display))
+        while not arm_task.done():
+            if stop.is_set():
+                arm_task.cancel()
+                with contextlib.suppress(BaseException):
+                    await arm_task
+                if w.armed:
+                    await _abort(v, w, opts.on_abort, opts, display, stop)
+                o.reason = "interrupted before the mission started"
+                return w.log
+            await asyncio.sleep(0.05)
+        arm_task.result()
+        status.phase = "flying"
+        deadline = None if opts.monitor_timeout_s is None else time.monotonic() + opts.monitor_timeout_s
+        while True:
+            status.mode = w.mode()
+            display.update()
+            if w.in_air_seen and not w.armed and w.landed_state in ("ON_GROUND", "UNKNOWN"):
+                o.completed = True
+                break
+            if stop.is_set():
+                o.reason = "interrupted (Ctrl-C)"
+                await _abort(v, w, opts.on_abort, opts, display, stop)
+                break
+            if deadline is not None and time.monotonic() > deadline:
+                o.reason = f"monitoring timed out after {opts.monitor_timeout_s:g} s"
+                display.event(o.reason)
+                await _abort(v, w, opts.on_abort, opts, display, stop)
+                break
+            await asyncio.sleep(0.1)
+        await asyncio.sleep(0.3)  # let the last samples arrive
+    finally:
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            loop.remove_signal_handler(signal.SIGINT)
+        status.mode = w.mode()
+        status.phase = "done"
+        w.close_open_loss()
+        o.landed = w.landed_state == "ON_GROUND" or (not w.armed and w.in_air_seen)
+        o.disarmed = not w.armed
+        o.reached_reported = o.max_progress[0]
+        display.stop()
+    return w.log

@@ -1,0 +1,297 @@
+"""Upload a mission (and its geofence / rally points), read it back and compare item by item.
+
+The rule: the vehicle never keeps a mission that differs from what the tool reports. Any failed
+transfer or mismatch clears the vehicle's mission (all types) before VehicleError is raised.
+Comparison is on what MISSION_ITEM_INT carries: seq, frame, command, autocontinue, mission_type,
+params 1-4 and z as float32 (NaN equals NaN), x/y as int32 (degE7 for global frames).
+ArduPilot's seq 0 is the vehicle's own home (it overwrites whatever was sent), so only its command
+is compared; the planned-vs-vehicle home distance is `home_check`'s job.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gcs_planner.errors import VehicleError
+from gcs_planner.mission import Mission, MissionItem, mission_items_fence, mission_items_rally
+from gcs_planner.vehicle.connect import Vehicle
+
+FIELDS = (
+    "seq",
+    "frame",
+    "command",
+    "autocontinue",
+    "mission_type",
+    "param1",
+    "param2",
+    "param3",
+    "param4",
+    "x",
+    "y",
+    "z",
+)
+_FLOATS = frozenset({"param1", "param2", "param3", "param4", "z"})
+
+
+@dataclass
+class Verification:
+    ok: bool
+    mission_items: int
+    fence_items: int
+    rally_items: int
+    compared_fields: tuple[str, ...] = FIELDS
+    home_slot: str = ""
+    mismatches: list[str] = field(default_factory=list)
+    error: str = ""
+    cleared: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "ok": self.ok,
+            "mission_items": self.mission_items,
+            "fence_items": self.fence_items,
+            "rally_items": self.rally_items,
+            "compared_fields": list(self.compared_fields),
+            "home_slot": self.home_slot,
+            "mismatches": self.mismatches,
+            "error": self.error,
+            "vehicle_mission_cleared": self.cleared,
+        }
+
+
+def to_mavsdk(items: Sequence[MissionItem]) -> list[Any]:
+    from mavsdk.asyncio.plugins.mission_raw import MissionItem as RawItem
+
+    return [
+        RawItem(
+            seq=it.seq,
+            frame=it.frame,
+            command=it.command,
+            current=it.current,
+            autocontinue=it.autocontinue,
+            param1=it.param1,
+            param2=it.param2,
+            param3=it.param3,
+            param4=it.param4,
+            x=it.x_int,
+            y=it.y_int,
+            z=it.z,
+            mission_type=it.mission_type,
+        )
+        for it in items
+    ]
+
+
+def _wire(item: MissionItem) -> dict[str, float | int]:
+    return {
+        "seq": item.seq,
+        "frame": item.frame,
+        "command": item.command,
+        "autocontinue": item.autocontinue,
+        "mission_type": item.mission_type,
+        "param1": item.param1,
+        "param2": item.param2,
+        "param3": item.param3,
+        "param4": item.param4,
+        "x": item.x_int,
+        "y": item.y_int,
+        "z": item.z,
+    }
+
+
+def _same(name: str, a: float | int, b: float | int) -> bool:
+    if name in _FLOATS:
+        fa, fb = float(np.float32(a)), float(np.float32(b))
+        return (math.isnan(fa) and math.isnan(fb)) or fa == fb
+    return int(a) == int(b)
+
+
+def compare(
+    kind: str, meant: Sequence[MissionItem], got: Sequence[Any], home_slot: bool = False
+) -> list[str]:
+    """One line per differing item field ('mission item 5: x (latitude degE7) sent 28167000, got ...')."""
+    out: list[str] = []
+    if len(got) != len(meant):
+        out.append(f"{kind}: sent {len(meant)} items, vehicle holds {len(got)}")
+    for want, have in zip(meant, got, strict=False):
+        w = _wire(want)
+        names = ("seq", "command") if home_slot and want.seq == 0 else FIELDS
+        for name in names:
+            hv = getattr(have, name)
+            if not _same(name, w[name], hv):
+                label = {"x": "x (latitude degE7)", "y": "y (longitude degE7)"}.get(name, name)
+                out.append(f"{kind} item {want.seq}: {label} sent {w[name]!r}, vehicle has {hv!r}")
+    return out
+
+
+async def clear_all(v: Vehicle) -> bool:
+    """Clear mission, fence and rally on the vehicle; True if the vehicle acknowledged."""
+    ok = True
+    try:
+        await asyncio.wait_for(v.mission.clear_mission(), 10)
+    except Exception:
+        ok = False
+    # not every autopilot clears the fence separately; the mission is what matters
+    with contextlib.suppress(Exception):
+        await asyncio.wait_for(v.geofence.clear_geofence(), 10)
+    return ok
+
+
+def _result_name(exc: BaseException) -> str:
+    res = getattr(exc, "result", None)
+    return getattr(res, "name", str(exc) or type(exc).__name__)
+
+
+TRANSIENT = ("TIMEOUT", "timed out", "PROTOCOL_ERROR", "BUSY")
+
+
+async def upload_and_verify(
+    v: Vehicle,
+    mission: Mission,
+    log: Callable[[str], None] = print,
+    timeout_s: float = 60.0,
+    attempts: int = 3,
+) -> Verification:
+    """`upload_once`, retried from scratch when the failure looks like the link (lossy radio)."""
+    for attempt in range(1, attempts + 1):
+        try:
+            return await upload_once(v, mission, log, timeout_s)
+        except UploadFailed as exc:
+            if attempt == attempts or not any(k in exc.verification.error for k in TRANSIENT):
+                raise
+            log(f"warning: {exc.verification.error}; retrying the whole transfer ({attempt + 1}/{attempts})")
+    raise AssertionError("unreachable")
+
+
+async def upload_once(
+    v: Vehicle, mission: Mission, log: Callable[[str], None] = print, timeout_s: float = 60.0
+) -> Verification:
+    """Clear, upload mission + fence + rally, download, compare; on any failure clear, then raise."""
+    if mission.dialect != v.autopilot:
+        raise VehicleError(f"mission is for {mission.dialect} but the vehicle is {v.autopilot}")
+    fence = mission_items_fence(mission)
+    rally = mission_items_rally(mission)
+    ver = Verification(False, len(mission.items), len(fence), len(rally))
+    ardu = v.autopilot == "ardupilot"
+    ver.home_slot = (
+        "seq 0 is the vehicle's home (ArduPilot): only its command is compared" if ardu else "none"
+    )
+    step = "clearing the old mission"
+    try:
+        await asyncio.wait_for(v.mission.clear_mission(), timeout_s)
+        step = "uploading the mission"
+        await asyncio.wait_for(v.mission.upload_mission(to_mavsdk(mission.items)), timeout_s)
+        if fence:
+            step = "uploading the geofence"
+            await asyncio.wait_for(v.mission.upload_geofence(to_mavsdk(fence)), timeout_s)
+        if rally:
+            step = "uploading the rally points"
+            await asyncio.wait_for(v.mission.upload_rally_points(to_mavsdk(rally)), timeout_s)
+        log(
+            f"uploaded {len(mission.items)} mission items, {len(fence)} fence vertices, "
+            f"{len(rally)} rally points"
+        )
+        step = "downloading the mission for verification"
+        got = await asyncio.wait_for(v.mission.download_mission(), timeout_s)
+        ver.mismatches = compare("mission", mission.items, got, home_slot=ardu)
+        if fence:
+            step = "downloading the geofence for verification"
+            ver.mismatches += compare(
+                "fence", fence, await asyncio.wait_for(v.mission.download_geofence(), timeout_s)
+            )
+        if rally:
+            step = "downloading the rally points for verification"
+            got_rally = await asyncio.wait_for(v.mission.download_rallypoints(), timeout_s)
+            ver.mismatches += compare("rally", rally, got_rally)
+    except (Exception, asyncio.CancelledError) as exc:
+        if isinstance(exc, TimeoutError):
+            ver.error = f"{step}: timed out after {timeout_s:g} s"
+        elif isinstance(exc, asyncio.CancelledError):
+            ver.error = f"{step}: interrupted"
+        else:
+            ver.error = f"{step}: vehicle answered {_result_name(exc)}"
+        ver.cleared = await asyncio.shield(clear_all(v))
+        if isinstance(exc, asyncio.CancelledError):
+            raise
+        raise UploadFailed(ver, f"{ver.error}; {_cleared_text(ver.cleared)}") from None
+    if ver.mismatches:
+        ver.error = f"verification failed: {ver.mismatches[0]}" + (
+            f" (+{len(ver.mismatches) - 1} more)" if len(ver.mismatches) > 1 else ""
+        )
+        ver.cleared = await clear_all(v)
+        raise UploadFailed(ver, f"{ver.error}; {_cleared_text(ver.cleared)}")
+    ver.ok = True
+    return ver
+
+
+def _cleared_text(cleared: bool) -> str:
+    if cleared:
+        return "the vehicle's mission was cleared"
+    return "clearing the vehicle's mission was NOT confirmed: do not fly it"
+
+
+class UploadFailed(VehicleError):
+    """Upload or verification failed; `verification` says how, for upload.json."""
+
+    def __init__(self, verification: Verification, message: str):
+        super().__init__(message)
+        self.verification = verification
+
+
+FENCE_FULL = ("TOO_MANY_MISSION_ITEMS", "NO_SPACE")
+
+
+def fence_too_big(exc: UploadFailed) -> bool:
+    return exc.verification.error.startswith("uploading the geofence") and any(
+        k in exc.verification.error for k in FENCE_FULL
+    )
+
+
+def compact_fence(mission: Mission, path: Sequence[tuple[float, float]], sides: int = 8) -> Mission | None:
+    """The mission with each many-vertex exclusion zone replaced by a `sides`-gon that contains it.
+
+    Why: vehicles store few fence vertices (the sim 256; real boards often fewer) and the planner's
+    round obstacles have 24. Exclusion zones only ever grow (the polygon circumscribes the
+    obstacle's minimum bounding circle), and a zone is kept as it was if the grown one would touch
+    the planned path. None when nothing could be reduced.
+    """
+    import dataclasses
+
+    import shapely
+    from shapely.geometry import LineString, Polygon
+
+    from gcs_planner.frame import Frame
+    from gcs_planner.mission import FencePolygon
+
+    frame = Frame(mission.home_lat, mission.home_lon, 0.0)
+
+    def xy(pts: Sequence[tuple[float, float]]) -> np.ndarray:
+        arr = np.asarray(pts, dtype=float)
+        return frame.xy(arr[:, 0], arr[:, 1])
+
+    route_line = LineString(xy(path)) if len(path) > 1 else None
+    out, changed = [], False
+    for poly in mission.fence:
+        if poly.inclusion or len(poly.vertices) <= sides:
+            out.append(poly)
+            continue
+        circle = shapely.minimum_bounding_circle(Polygon(xy(poly.vertices)))
+        c = circle.centroid
+        r = math.sqrt(circle.area / math.pi) if circle.area > 0 else 0.0
+        r_out = r / math.cos(math.pi / sides) * 1.001  # circumscribes the circle (tiny margin for rounding)
+        ang = np.linspace(0, 2 * math.pi, sides, endpoint=False) + math.pi / sides
+        ring = np.column_stack([c.x + r_out * np.cos(ang), c.y + r_out * np.sin(ang)])
+        if route_line is not None and route_line.intersects(Polygon(ring)):
+            out.append(poly)
+            continue
+        latlon = frame.latlon(ring)
+        out.append(FencePolygon(False, tuple((float(a), float(b)) for a, b in latlon)))
+        changed = True
+    return dataclasses.replace(mission, fence=tuple(out)) if changed else None

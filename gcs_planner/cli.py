@@ -148,7 +148,10 @@ HoldOpt = Annotated[
     float, typer.Option("--hold-s", help="Stop at each checkpoint this long for the photo, s.")
 ]
 AcceptOpt = Annotated[float, typer.Option("--acceptance-radius-m", help="Waypoint acceptance radius, m.")]
-EndOpt = Annotated[str, typer.Option("--end", help="At the finish: rtl, land or loiter.")]
+EndOpt = Annotated[
+    str,
+    typer.Option("--end", help="At the finish: auto (rtl on a closed tour, else land), rtl, land or loiter."),
+]
 CameraOpt = Annotated[str, typer.Option("--camera", help="At each checkpoint: none or photo.")]
 GimbalOpt = Annotated[
     float | None, typer.Option("--gimbal-pitch-deg", help="Gimbal pitch after takeoff, deg.")
@@ -218,8 +221,14 @@ def _mission_options(
         raise OptionError(f"mission option: {exc}") from None
 
 
-def _echo_plan(field: Path, planned, items: int) -> None:
+def _echo_plan(field: Path, planned, items: int, end: str = "auto") -> None:
     p = planned.plan
+    if end == "rtl" and not planned.route.finish_is_start:
+        typer.echo(
+            "warning: --end rtl flies straight from the finish back to the start, a leg the safety "
+            "check did not see; --end land (the default for an open path) lands at the finish",
+            err=True,
+        )
     paper = f"{p.paper_mode_length_m:.1f} m" if p.paper_mode_length_m is not None else "n/a"
     typer.echo(
         f"{field}: {len(p.order)} checkpoints, path {p.length_m:.1f} m (paper mode {paper}, straight-line "
@@ -251,7 +260,7 @@ def plan(
     autopilot: AutopilotOpt = "px4",
     hold_s: HoldOpt = 2.0,
     acceptance_radius_m: AcceptOpt = 2.0,
-    end: EndOpt = "rtl",
+    end: EndOpt = "auto",
     camera: CameraOpt = "none",
     gimbal_pitch_deg: GimbalOpt = None,
     fence: FenceOpt = True,
@@ -301,7 +310,7 @@ def plan(
     for name, text in texts.items():
         write_atomic(output / name, text)
     plot_route(planned.plan, output / "route.png")
-    _echo_plan(field, planned, len(mission.items))
+    _echo_plan(field, planned, len(mission.items), end)
     typer.echo(f"wrote {output}/route.geojson, summary.json, route.png, mission.plan")
 
 
@@ -325,7 +334,7 @@ def export(
     autopilot: AutopilotOpt = "px4",
     hold_s: HoldOpt = 2.0,
     acceptance_radius_m: AcceptOpt = 2.0,
-    end: EndOpt = "rtl",
+    end: EndOpt = "auto",
     camera: CameraOpt = "none",
     gimbal_pitch_deg: GimbalOpt = None,
     fence: FenceOpt = True,
@@ -368,7 +377,7 @@ def export(
         search_radius_m=search_radius_m,
     )
     export_mission(planned.route, output, mopts, autopilot)  # type: ignore[arg-type]
-    _echo_plan(field, planned, len(build_mission(planned.route, mopts, autopilot).items))  # type: ignore[arg-type]
+    _echo_plan(field, planned, len(build_mission(planned.route, mopts, autopilot).items), end)  # type: ignore[arg-type]
     typer.echo(f"wrote {output}")
 
 

@@ -354,7 +354,7 @@ def register(app: typer.Typer) -> None:
         stall_generations: StallOpt = None,
         hold_s: HoldOpt = 2.0,
         acceptance_radius_m: AcceptOpt = 2.0,
-        end: EndOpt = "rtl",
+        end: EndOpt = "auto",
         camera: CameraOpt = "none",
         gimbal_pitch_deg: GimbalOpt = None,
         fence: FenceOpt = True,

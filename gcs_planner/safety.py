@@ -19,7 +19,7 @@ from gcs_planner.field import Field
 from gcs_planner.frame import Frame
 from gcs_planner.georoute import GeoRoute
 
-MARGIN_TOLERANCE_M = 0.02  # the inflated polygon approximates arcs by chords: up to ~1 cm inside
+MARGIN_TOLERANCE_M = 0.005  # the inflated polygons enclose the true margin; this absorbs rounding only
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ safety margin, the boundary, and the distance from the origin that bounds the fr
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from gcs_planner.field import Area, Field, MissionParams
 from gcs_planner.frame import Frame
 
 MAX_EXTENT_M = 20_000.0  # the frame round trip is verified to < 1 mm within this radius
+QUAD_SEGS = 8  # segments per quarter circle of the inflated margins
 
 
 @dataclass(frozen=True)
@@ -87,7 +89,10 @@ def build_scene(fld: Field, mission: MissionParams | None = None) -> Scene:
         else:
             boundary = boundary_geom
     margin = mission.safety_margin_m
-    inflated_parts = [p.buffer(margin, quad_segs=8) if margin > 0 else p for p in raw_parts]
+    # buffer() inscribes its arcs; growing the radius by 1 / cos(pi / 32) makes each chord clear the
+    # true margin circle, so anything outside the polygon is at least `margin` from the obstacle
+    grow = margin / math.cos(math.pi / (4 * QUAD_SEGS))
+    inflated_parts = [p.buffer(grow, quad_segs=QUAD_SEGS) if margin > 0 else p for p in raw_parts]
     inflated = shapely.union_all(inflated_parts) if inflated_parts else Polygon()
 
     everything = [(fld.start, start, "start")]

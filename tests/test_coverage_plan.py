@@ -25,8 +25,9 @@ def crown_field():
     """Three checkpoints under crowns of different sizes, two in the open."""
     obstacles = [circle(60, 60, 6), circle(20, 90, 12), circle(100, 20, 3)]
     pts = [(60, 61), (20, 90), (100, 20), (80, 100), (-20, 50)]
-    return make_field(pts, obstacles, mission={"safety_margin_m": 2, "coverage_radius_m": 12,
-                                               "search_radius_m": 10})
+    return make_field(
+        pts, obstacles, mission={"safety_margin_m": 2, "coverage_radius_m": 12, "search_radius_m": 10}
+    )
 
 
 @pytest.mark.parametrize(
@@ -35,8 +36,9 @@ def crown_field():
 def test_relocations_free_within_radius_and_safe(radius: float, weight: float) -> None:
     fld = crown_field()
     scene = build_scene(fld)
-    plan = plan_route(scene, build_grid(scene), PlanOptions(search_radius_m=radius, d_weight=weight,
-                                                            time_limit_s=3.0))
+    plan = plan_route(
+        scene, build_grid(scene), PlanOptions(search_radius_m=radius, d_weight=weight, time_limit_s=3.0)
+    )
     assert list(np.flatnonzero(plan.relocated)) == [0, 1, 2]
     for i in np.flatnonzero(plan.relocated):
         p = shapely.Point(plan.visit_xy[i])

@@ -28,7 +28,7 @@ from gcs_planner.plan import PlanOptions
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 FIELDS = ["fig5_nine", "scenario1", "scenario2", "estate"]
-NAV_WAYPOINT, NAV_TAKEOFF = 16, 22
+NAV_WAYPOINT, NAV_TAKEOFF, NAV_LAND, NAV_RTL = 16, 22, 21, 20
 
 
 @pytest.fixture(scope="module", params=FIELDS)
@@ -37,12 +37,15 @@ def planned(request):
 
 
 def flown_path(items, home: tuple[float, float]) -> np.ndarray:
-    """Lat/lon of the positions the items fly through, home first and last (RTL)."""
+    """Lat/lon of the positions the items fly through, from home to where they end."""
     pts = [home]
     for it in items:
-        if it.command in (NAV_WAYPOINT, NAV_TAKEOFF) and it.mission_type == 0:
+        if it.mission_type != 0:
+            continue
+        if it.command in (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LAND):
             pts.append((it.x / 1e7, it.y / 1e7))
-    pts.append(home)
+        elif it.command == NAV_RTL:
+            pts.append(home)
     return np.array(pts)
 
 

@@ -63,5 +63,6 @@ def test_coarser_cell_and_budget(scene2) -> None:
 @given(w=st.floats(10, 50_000), h=st.floats(10, 50_000), budget=st.integers(10_000, 5_000_000))
 def test_auto_cell_always_fits_budget(w: float, h: float, budget: int) -> None:
     cell = choose_cell((0, 0, w, h), None, budget)
-    assert math.ceil(w / cell) * math.ceil(h / cell) <= budget
+    # the grid ignores up to 1 mm of overhang (coordinate rounding), by definition
+    assert max(1, math.ceil((w - 1e-3) / cell)) * max(1, math.ceil((h - 1e-3) / cell)) <= budget
     assert cell >= 1.0

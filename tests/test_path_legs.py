@@ -15,12 +15,13 @@ from gcs_planner.errors import PlanningError
 from gcs_planner.field import MissionParams
 from gcs_planner.grid import build_grid
 from gcs_planner.path.clearance import Clearance
-from gcs_planner.path.legs import compute_legs
+from gcs_planner.path.legs import LegCache, compute_legs
 from gcs_planner.path.smoothing import polyline_length
 from gcs_planner.path.visibility import build_graph, shortest_paths
 from gcs_planner.scene import Scene
 
-PUSH_TOL = 0.02  # corners are pushed 1 mm off the obstacles: a few mm over the true length
+PUSH_TOL = 0.02  # grid legs use the visibility graph's corners: never shorter than it by more
+EXACT_TOL = 0.12  # corners are pushed 3 cm off the obstacles: a few cm over the true length
 
 
 def make_scene(inflated: list[Polygon], boundary: Polygon | None, points: np.ndarray) -> Scene:
@@ -70,7 +71,7 @@ def test_square_obstacle_analytic() -> None:
     clear = Clearance.from_scene(scene)
     vp = shortest_paths(build_graph(clear, scene.inflated, scene.boundary), pts)
     around = 2 * math.hypot(20, 10) + 20
-    assert vp.dist[0, 1] == pytest.approx(around, abs=PUSH_TOL)
+    assert vp.dist[0, 1] == pytest.approx(around, abs=EXACT_TOL)
     assert vp.dist[0, 2] == pytest.approx(30 * math.sqrt(2))  # clear of the corner (-10, 10)
     grid = build_grid(scene, cell_m=1.0)
     legs = compute_legs(scene, grid, pts)
@@ -90,7 +91,7 @@ def test_boundary_is_a_constraint() -> None:
     legs = compute_legs(scene, grid, pts)
     ref = compute_legs(scene, grid, pts, planner="visibility")
     exact = 2 * math.hypot(30, 10)
-    assert ref.dist[0, 1] == pytest.approx(exact, abs=PUSH_TOL)
+    assert ref.dist[0, 1] == pytest.approx(exact, abs=EXACT_TOL)
     assert legs.dist[0, 1] == pytest.approx(exact, rel=0.01)
     check_legs(scene, legs, ref)
 
@@ -189,3 +190,91 @@ def test_random_fields_legs_are_clear_and_near_optimal(case) -> None:
     ref = compute_legs(scene, grid, scene.points, planner="visibility")
     check_legs(scene, legs, ref)
     check_legs(scene, ref)
+
+
+def bench_like_scene(seed: int, n_points: int = 14, size: float = 120.0) -> Scene:
+    rng = np.random.default_rng(seed)
+    obs: list[Polygon] = [
+        Point(rng.uniform(0, size, 2)).buffer(rng.uniform(3, 9), quad_segs=8) for _ in range(9)
+    ]
+    for _ in range(2):
+        x, y = rng.uniform(0, size - 20, 2)
+        obs.append(
+            shapely.affinity.rotate(
+                box(x, y, x + rng.uniform(5, 20), y + rng.uniform(5, 20)), rng.uniform(0, 90)
+            )
+        )
+    scene = make_scene(obs, box(0, 0, size, size), np.zeros((1, 2)))
+    clear = Clearance.from_scene(scene)
+    cand = rng.uniform(1, size - 1, (400, 2))
+    return make_scene(obs, box(0, 0, size, size), cand[clear.points_free(cand)][:n_points])
+
+
+def assert_same_legs(a, b) -> None:
+    np.testing.assert_array_equal(a.dist, b.dist)
+    np.testing.assert_array_equal(a.grid_dist, b.grid_dist)
+    np.testing.assert_array_equal(a.straight, b.straight)
+    for i in range(len(a.points)):
+        for j in range(len(a.points)):
+            np.testing.assert_array_equal(a.path(i, j), b.path(i, j))
+
+
+@pytest.mark.parametrize("search", ["astar", "dijkstra"])
+def test_leg_cache_gives_identical_results(search: str) -> None:
+    scene = bench_like_scene(3)
+    grid = build_grid(scene, cell_m=1.0)
+    pts = scene.points.copy()
+    cache = LegCache()
+    first = compute_legs(scene, grid, pts, search=search, cache=cache)
+    assert_same_legs(first, compute_legs(scene, grid, pts, search=search))
+    m = len(pts)
+    assert cache.misses == m * (m - 1) // 2 and cache.hits == 0
+    # a re-plan: two points moved (to other free points), the order shuffled
+    moved = pts.copy()
+    moved[[2, 5]] = bench_like_scene(3, n_points=m + 2).points[[m, m + 1]]
+    moved = moved[np.random.default_rng(0).permutation(m)]
+    before = cache.misses
+    again = compute_legs(scene, grid, moved, search=search, cache=cache)
+    assert cache.misses - before <= 2 * (m - 1)  # only the pairs with a moved point are new
+    fresh = compute_legs(scene, grid, moved, search=search)
+    assert_same_legs(again, fresh)
+    check_legs(scene, again)
+    with pytest.raises(AssertionError):
+        compute_legs(scene, build_grid(scene, cell_m=1.0), moved, cache=cache)  # another grid
+
+
+def test_leg_cache_visibility_planner() -> None:
+    scene = bench_like_scene(5, n_points=8)
+    grid = build_grid(scene, cell_m=1.0)
+    cache = LegCache()
+    a = compute_legs(scene, grid, scene.points, planner="visibility", cache=cache)
+    b = compute_legs(scene, grid, scene.points[::-1], planner="visibility", cache=cache)
+    assert_same_legs(b, compute_legs(scene, grid, scene.points[::-1], planner="visibility"))
+    np.testing.assert_allclose(a.dist[::-1, ::-1], b.dist, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_dijkstra_and_astar_legs_agree(seed: int) -> None:
+    scene = bench_like_scene(10 + seed, n_points=10)
+    grid = build_grid(scene, cell_m=1.0)
+    ref = compute_legs(scene, grid, scene.points, planner="visibility")
+    for search in ("astar", "dijkstra"):
+        legs = compute_legs(scene, grid, scene.points, search=search, workers=1)
+        check_legs(scene, legs, ref)
+        assert np.all(legs.dist <= ref.dist * 1.03 + 1e-9)
+
+
+def test_fast_rejection_matches_shapely() -> None:
+    scene = bench_like_scene(7)
+    clear = Clearance.from_scene(scene)
+    rng = np.random.default_rng(1)
+    a, b = rng.uniform(-5, 125, (3000, 2)), rng.uniform(-5, 125, (3000, 2))
+    # include segments between pushed visibility corners: the near-touching cases
+    from gcs_planner.path.visibility import corners
+
+    c = corners(scene.inflated, scene.boundary, clear)
+    k = rng.integers(0, len(c.xy), (2, 2000))
+    a, b = np.vstack([a, c.xy[k[0]]]), np.vstack([b, c.xy[k[1]]])
+    slow = clear.lines_clear(shapely.linestrings(np.stack([a, b], axis=1)))
+    np.testing.assert_array_equal(clear.segments_clear(a, b), slow)
+    assert clear.edge_index is not None and clear.edge_index.reject(a, b).sum() > 1000

@@ -85,12 +85,14 @@ def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) 
 
     last = len(route.path) - 1
     finish_at_home = _same_point(route.path[last], home)
+    # auto: an open path lands at its finish; RTL from there would fly straight home, off the checked route
+    end = options.end if options.end != "auto" else ("rtl" if finish_at_home else "land")
     for i, (lat, lon) in enumerate(route.path):
         visit = route.visit_at[i] >= 0
         if i == 0 and not visit and _same_point((lat, lon), home):
             continue  # the takeoff already stands here
         # RTL flies straight home, so the finish needs no waypoint of its own when it is home.
-        end_skips = options.end == "loiter" or (options.end == "rtl" and finish_at_home)
+        end_skips = end == "loiter" or (end == "rtl" and finish_at_home)
         if i == last and not visit and end_skips:
             continue
         if visit:
@@ -105,9 +107,9 @@ def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) 
             nav(CMD_NAV_WAYPOINT, lat, lon, alt, 0.0, options.acceptance_radius_m, 0.0, yaw)
 
     finish = route.path[last]
-    if options.end == "rtl":
+    if end == "rtl":
         do(CMD_NAV_RETURN_TO_LAUNCH)
-    elif options.end == "land":
+    elif end == "land":
         nav(CMD_NAV_LAND, finish[0], finish[1], 0.0, 0.0, 0.0, 0.0, yaw)
     else:
         nav(CMD_NAV_LOITER_UNLIM, finish[0], finish[1], alt, 0.0, 0.0, 0.0, yaw)

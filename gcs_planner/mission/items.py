@@ -201,7 +201,7 @@ class Mission:
         return self.items[1:] if self.dialect == "ardupilot" else self.items
 
 
-EndAction = Literal["rtl", "land", "loiter"]
+EndAction = Literal["auto", "rtl", "land", "loiter"]
 CameraAction = Literal["none", "photo"]
 
 
@@ -211,7 +211,7 @@ class MissionOptions:
 
     hold_s: float = 2.0  # stop at each checkpoint this long for the photo
     acceptance_radius_m: float = 2.0
-    end: EndAction = "rtl"
+    end: EndAction = "auto"  # rtl when the route ends at home, else land at the finish
     camera: CameraAction = "none"
     gimbal_pitch_deg: float | None = None  # set once after takeoff (-90 = straight down)
     fence: bool = True  # --no-fence sets False
@@ -222,8 +222,8 @@ class MissionOptions:
             raise OptionError(f"hold time must be between 0 and 3600 s, got {self.hold_s}")
         if not (math.isfinite(self.acceptance_radius_m) and 0 < self.acceptance_radius_m <= 100):
             raise OptionError(f"acceptance radius must be > 0 and <= 100 m, got {self.acceptance_radius_m}")
-        if self.end not in ("rtl", "land", "loiter"):
-            raise OptionError(f"end action must be rtl, land or loiter, got {self.end!r}")
+        if self.end not in ("auto", "rtl", "land", "loiter"):
+            raise OptionError(f"end action must be auto, rtl, land or loiter, got {self.end!r}")
         if self.camera not in ("none", "photo"):
             raise OptionError(f"camera must be none or photo, got {self.camera!r}")
         pitch = self.gimbal_pitch_deg

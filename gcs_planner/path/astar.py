@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from gcs_planner.path import kernel
-from gcs_planner.path.kernel import H_EUCLID, H_OCTILE, Workspace
+from gcs_planner.path.kernel import H_EUCLID, H_OCTILE, PAD, PaddedGrid, Workspace
 
 
 def astar(
@@ -19,25 +19,26 @@ def astar(
     goal_rc: tuple[int, int] | np.ndarray,
     heuristic: str = "euclid",
     ws: Workspace | None = None,
+    pg: PaddedGrid | None = None,
 ) -> tuple[np.ndarray | None, float]:
     """(cells path (k, 2) row/col from start to goal, cost in cells), or (None, inf) if unreachable.
 
     `heuristic="octile"` (the exact free-space grid distance, with ties broken towards the goal)
-    expands far fewer cells on open ground; both give optimal costs.
+    expands far fewer cells on open ground; both give optimal costs. `pg` (a PaddedGrid of
+    `blocked`, 8-connected) and `ws` may be passed to reuse them across calls.
     """
-    rows, cols = blocked.shape
-    flat = kernel.flat_blocked(blocked)
-    s = int(start_rc[0]) * cols + int(start_rc[1])
-    t = int(goal_rc[0]) * cols + int(goal_rc[1])
-    if flat[s] or flat[t]:
+    sr, sc, gr, gc = int(start_rc[0]), int(start_rc[1]), int(goal_rc[0]), int(goal_rc[1])
+    if blocked[sr, sc] or blocked[gr, gc]:
         return None, float("inf")
-    ws = ws or Workspace(rows * cols)
+    pg = pg or PaddedGrid(blocked, 8)
+    ws = ws or Workspace(len(pg.flat))
+    s = int(pg.index(sr, sc))
+    t = int(pg.index(gr, gc))
     mode = H_EUCLID if heuristic == "euclid" else H_OCTILE
     weight = 1.0 if heuristic == "euclid" else 1.0 + 1e-9
     best, cell, _ = kernel.run(
         ws,
-        flat,
-        cols,
+        pg,
         np.array([s]),
         np.zeros(1),
         np.array([t]),
@@ -45,10 +46,10 @@ def astar(
         np.zeros(1),
         1,
         hmode=mode,
-        hrc=(float(goal_rc[0]), float(goal_rc[1])),
+        hrc=(float(gr + PAD), float(gc + PAD)),
         hweight=weight,
     )
     if not np.isfinite(best[0]):
         return None, float("inf")
     path = kernel.trace(ws.pred, np.int64(cell[0]))
-    return np.column_stack([path // cols, path % cols]), float(best[0])
+    return pg.rc(path), float(best[0])

@@ -19,12 +19,151 @@ from gcs_planner.grid import Grid
 
 
 @dataclass(frozen=True)
+class EdgeIndex:
+    """Every ring edge of the obstacles and the boundary in a bucket grid, for a fast numba rejection."""
+
+    edges: np.ndarray  # (e, 4) x0, y0, x1, y1
+    start: np.ndarray  # CSR over buckets b = by * nbx + bx
+    items: np.ndarray
+    x0: float
+    y0: float
+    size: float
+    nbx: int
+    nby: int
+
+    @classmethod
+    def build(cls, rings: list[np.ndarray]) -> EdgeIndex:
+        segs = [np.hstack([r[:-1], r[1:]]) for r in rings if len(r) > 1]
+        edges = np.ascontiguousarray(np.vstack(segs) if segs else np.zeros((0, 4)), dtype=np.float64)
+        if len(edges) == 0:
+            return cls(edges, np.zeros(2, dtype=np.int64), np.zeros(0, dtype=np.int64), 0.0, 0.0, 1.0, 1, 1)
+        x0 = float(min(edges[:, 0].min(), edges[:, 2].min())) - 1.0
+        y0 = float(min(edges[:, 1].min(), edges[:, 3].min())) - 1.0
+        x1 = float(max(edges[:, 0].max(), edges[:, 2].max())) + 1.0
+        y1 = float(max(edges[:, 1].max(), edges[:, 3].max())) + 1.0
+        size = max(1.0, math.sqrt((x1 - x0) * (y1 - y0) / max(len(edges), 1)) * 2.0)
+        nbx = int((x1 - x0) / size) + 1
+        nby = int((y1 - y0) / size) + 1
+        ex0 = ((np.minimum(edges[:, 0], edges[:, 2]) - x0) / size).astype(np.int64)
+        ex1 = ((np.maximum(edges[:, 0], edges[:, 2]) - x0) / size).astype(np.int64)
+        ey0 = ((np.minimum(edges[:, 1], edges[:, 3]) - y0) / size).astype(np.int64)
+        ey1 = ((np.maximum(edges[:, 1], edges[:, 3]) - y0) / size).astype(np.int64)
+        start, items = _bucket_edges(ex0, ex1, ey0, ey1, nbx, nby)
+        return cls(edges, start, items, x0, y0, size, nbx, nby)
+
+    def reject(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(k,) bool: segment a-b certainly crosses an edge (a proper crossing, by a margin)."""
+        if len(a) == 0 or len(self.edges) == 0:
+            return np.zeros(len(a), dtype=bool)
+        return _reject(
+            np.ascontiguousarray(a, dtype=np.float64),
+            np.ascontiguousarray(b, dtype=np.float64),
+            self.edges,
+            self.start,
+            self.items,
+            self.x0,
+            self.y0,
+            self.size,
+            np.int64(self.nbx),
+            np.int64(self.nby),
+        )
+
+
+@njit(cache=True, nogil=True)
+def _bucket_edges(ex0, ex1, ey0, ey1, nbx, nby):
+    nb = nbx * nby
+    cnt = np.zeros(nb + 1, dtype=np.int64)
+    for e in range(ex0.shape[0]):
+        for by in range(ey0[e], ey1[e] + 1):
+            for bx in range(ex0[e], ex1[e] + 1):
+                cnt[by * nbx + bx + 1] += 1
+    start = np.cumsum(cnt)
+    items = np.empty(start[nb], dtype=np.int64)
+    fill = start[:nb].copy()
+    for e in range(ex0.shape[0]):
+        for by in range(ey0[e], ey1[e] + 1):
+            for bx in range(ex0[e], ex1[e] + 1):
+                b = by * nbx + bx
+                items[fill[b]] = e
+                fill[b] += 1
+    return start, items
+
+
+@njit(cache=True, nogil=True)
+def _crosses(ax, ay, bx, by, e):
+    """A proper crossing of a-b and edge e, every orientation clear of zero by a relative margin."""
+    cx, cy, dx, dy = e[0], e[1], e[2], e[3]
+    lab = math.hypot(bx - ax, by - ay)
+    lcd = math.hypot(dx - cx, dy - cy)
+    tol = 1e-9 * lab * lcd + 1e-12
+    o1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    o2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    if not ((o1 > tol and o2 < -tol) or (o1 < -tol and o2 > tol)):
+        return False
+    o3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    o4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    return (o3 > tol and o4 < -tol) or (o3 < -tol and o4 > tol)
+
+
+@njit(cache=True, nogil=True)
+def _reject(a, b, edges, start, items, gx0, gy0, gs, nbx, nby):
+    n = a.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        ax = a[k, 0]
+        ay = a[k, 1]
+        bx = b[k, 0]
+        by = b[k, 1]
+        # walk the buckets the segment crosses (supercover, clipped to the bucket grid)
+        x0 = (ax - gx0) / gs
+        y0 = (ay - gy0) / gs
+        x1 = (bx - gx0) / gs
+        y1 = (by - gy0) / gs
+        c = math.floor(x0)
+        r = math.floor(y0)
+        c1 = math.floor(x1)
+        r1 = math.floor(y1)
+        ddx = x1 - x0
+        ddy = y1 - y0
+        sx = 1 if ddx > 0 else -1
+        sy = 1 if ddy > 0 else -1
+        tdx = abs(1.0 / ddx) if ddx != 0 else np.inf
+        tdy = abs(1.0 / ddy) if ddy != 0 else np.inf
+        tx = ((c + 1 - x0) if ddx > 0 else (x0 - c)) * tdx if ddx != 0 else np.inf
+        ty = ((r + 1 - y0) if ddy > 0 else (y0 - r)) * tdy if ddy != 0 else np.inf
+        steps = abs(c1 - c) + abs(r1 - r)
+        hit = False
+        for _ in range(steps + 1):
+            if 0 <= r < nby and 0 <= c < nbx:
+                bk = r * nbx + c
+                for q in range(start[bk], start[bk + 1]):
+                    if _crosses(ax, ay, bx, by, edges[items[q]]):
+                        hit = True
+                        break
+            if hit:
+                break
+            if tx < ty:
+                c += sx
+                tx += tdx
+            else:
+                r += sy
+                ty += tdy
+        out[k] = hit
+    return out
+
+
+@dataclass(frozen=True)
 class Clearance:
-    """Exact segment checks. Obstacles are the inflated polygon parts in an STR tree (0.3 us a query)."""
+    """Exact segment checks. Obstacles are the inflated polygon parts in an STR tree (0.3 us a query).
+
+    A numba pass over the ring edges first rejects the segments that properly cross one (so most
+    blocked segments never reach shapely); every segment it does not reject is decided by shapely.
+    """
 
     parts: np.ndarray  # shapely Polygons, the parts of the inflated obstacles
     tree: shapely.STRtree
     boundary: Polygon | None
+    edge_index: EdgeIndex | None = None
 
     @classmethod
     def build(cls, inflated: Polygon | MultiPolygon, boundary: Polygon | None) -> Clearance:
@@ -34,7 +173,10 @@ class Clearance:
         arr = np.array(parts, dtype=object)
         if boundary is not None:
             shapely.prepare(boundary)
-        return cls(parts=arr, tree=shapely.STRtree(arr), boundary=boundary)
+        rings = [np.asarray(r.coords) for p in parts for r in [p.exterior, *p.interiors]]
+        if boundary is not None:
+            rings += [np.asarray(r.coords) for r in [boundary.exterior, *boundary.interiors]]
+        return cls(parts=arr, tree=shapely.STRtree(arr), boundary=boundary, edge_index=EdgeIndex.build(rings))
 
     @classmethod
     def from_scene(cls, scene) -> Clearance:
@@ -46,8 +188,13 @@ class Clearance:
         b = np.atleast_2d(np.asarray(b, dtype=np.float64))
         if len(a) == 0:
             return np.zeros(0, dtype=bool)
-        lines = shapely.linestrings(np.stack([a, b], axis=1))
-        return self.lines_clear(lines)
+        if self.edge_index is None:
+            return self.lines_clear(shapely.linestrings(np.stack([a, b], axis=1)))
+        ok = ~self.edge_index.reject(a, b)
+        idx = np.flatnonzero(ok)
+        if len(idx):
+            ok[idx] = self.lines_clear(shapely.linestrings(np.stack([a[idx], b[idx]], axis=1)))
+        return ok
 
     def lines_clear(self, lines: np.ndarray) -> np.ndarray:
         ok = np.ones(len(lines), dtype=bool)

@@ -1,19 +1,28 @@
 """The distance matrix and leg polylines the route pipeline flies.
 
 Straight legs (all pairs checked at once, exactly) cost their Euclidean length. Every obstructed
-pair gets an A* search on the grid from the cells its first point connects to, to the cells its
-second point connects to (an octile heuristic, exact on open ground, so a search expands little
-more than its corridor: ~1 ms for a 2 km leg, where a multi-target Dijkstra per source settles most
-of a 4 M-cell grid, ~1.7 s), then every obstructed leg is smoothed and verified exactly clear.
-`dist` holds the smoothed lengths, closed under concatenation (a leg through another point is
-used when shorter, e.g. to leave a pocket the grid cannot enter).
+pair is searched once on the 16-connected grid (kernel.py), from the point farther from the grid
+centre: by default a weighted A* (the exact 16-connected free-space cost as heuristic, weight
+ASTAR_WEIGHT: the smoothing only needs the homotopy, and a 3 % weight expands 10-50x fewer cells
+on long legs than an exact A*), or with `search="dijkstra"` one exact multi-target Dijkstra per
+source. The searches of one source run in one numba call in a worker thread (nogil), followed by
+that source's smoothing (smoothing.py: grid string pulling, then tightening round the exact
+obstacle corners); all final segments are then verified exactly in one vectorised check.
+`dist` holds the smoothed lengths, closed under concatenation (a leg through another point is used
+when shorter, e.g. to leave a pocket the grid cannot enter).
+
+A `LegCache` keeps per-pair results (keyed by the two points' exact coordinates) and per-point grid
+connections, so a re-plan that moves a few points only searches and smooths the pairs involving
+them. A pair's result depends only on its two points (the search direction is fixed by them and a
+search's tree does not depend on its other targets), so cached and uncached calls are identical.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 import os
+import queue
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Literal
@@ -22,17 +31,21 @@ import numpy as np
 from scipy.ndimage import label
 from scipy.sparse.csgraph import shortest_path
 
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanningError, SafetyError
 from gcs_planner.grid import Grid
 from gcs_planner.path import kernel
 from gcs_planner.path.clearance import Clearance
-from gcs_planner.path.kernel import H_NONE, H_OCTILE, Workspace
-from gcs_planner.path.smoothing import polyline_length, smooth_legs
-from gcs_planner.path.visibility import build_graph, shortest_paths
+from gcs_planner.path.kernel import H_NONE, PAD, PaddedGrid, Workspace, gauge16
+from gcs_planner.path.smoothing import CornerIndex, bad_legs, polyline_length, smooth_cells
+from gcs_planner.path.visibility import VisibilityGraph, build_graph, corners, shortest_paths
 from gcs_planner.scene import Scene
 
 CONNECT_CELLS = 8  # how far (in cells) a point looks for free cells it can see
 CONNECT_SLACK = 1.5  # keep every visible free cell within nearest + this many cells
+CONNECTIVITY = 16  # leg searches: 16-connected (grid metric within 2.7 % of Euclidean)
+# weighted A* on the leg searches: a grid path at most 3 % over the grid optimum (only the homotopy
+# matters, the smoothing does the rest), for 10-50x fewer expansions on long legs than w = 1
+ASTAR_WEIGHT = 1.03
 
 
 @dataclass(frozen=True)
@@ -72,6 +85,78 @@ class Legs:
         return got.copy()
 
 
+class _Prep:
+    """What every call on one scene and grid shares: exact checks, padded grid, labels, corners."""
+
+    def __init__(self, scene: Scene, grid: Grid):
+        self.clear = Clearance.from_scene(scene)
+        self.pg = PaddedGrid(grid.blocked, CONNECTIVITY)
+        lab, _ = label(~grid.blocked)  # 4-connectivity: every move needs 4-connected side cells
+        self.labels = lab.ravel()
+        c = corners(scene.inflated, scene.boundary, self.clear)
+        x0, y0 = grid.x0, grid.y0
+        rows, cols = grid.shape
+        ext = (x0, y0, x0 + cols * grid.cell_m, y0 + rows * grid.cell_m)
+        self.corners = CornerIndex.build(c.at, c.xy, ext)
+        self.centre = np.array([x0 + cols * grid.cell_m / 2, y0 + rows * grid.cell_m / 2])
+        self.pool: queue.SimpleQueue[Workspace] = queue.SimpleQueue()
+        self.n_ws = 0
+        self.graph: VisibilityGraph | None = None
+
+    def drop_workspaces(self) -> None:
+        self.pool = queue.SimpleQueue()
+
+    def workspace(self) -> Workspace:
+        try:
+            return self.pool.get_nowait()
+        except queue.Empty:
+            self.n_ws += 1
+            return Workspace(len(self.pg.flat))
+
+
+_last: list = [None, None, None]  # weakrefs to the last scene and grid, and their _Prep
+
+
+def _prep_for(scene: Scene, grid: Grid) -> _Prep:
+    s, g, p = _last
+    if s is not None and s() is scene and g() is grid:
+        return p
+    p = _Prep(scene, grid)
+    _last[:] = [weakref.ref(scene), weakref.ref(grid), p]
+    return p
+
+
+class LegCache:
+    """Per-pair leg results and per-point grid connections, reused across `compute_legs` calls.
+
+    Tied to the first scene, grid and planner it is used with (asserted). Not thread-safe.
+    `hits` / `misses` count pairs served from / added to the cache.
+    """
+
+    def __init__(self) -> None:
+        self._scene: Scene | None = None
+        self._grid: Grid | None = None
+        self._planner: str | None = None
+        self.prep: _Prep | None = None
+        self.pairs: dict[tuple[bytes, bytes], tuple[bool, float, np.ndarray | None]] = {}
+        self.conn: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self.hits = 0
+        self.misses = 0
+
+    def bind(self, scene: Scene, grid: Grid, planner: str) -> _Prep:
+        if self._scene is None:
+            self._scene, self._grid, self._planner = scene, grid, planner
+            self.prep = _prep_for(scene, grid)
+        assert self._scene is scene and self._grid is grid and self._planner == planner, (
+            "a LegCache serves one scene, grid and planner"
+        )
+        assert self.prep is not None
+        return self.prep
+
+    def __len__(self) -> int:
+        return len(self.pairs)
+
+
 def compute_legs(
     scene: Scene,
     grid: Grid,
@@ -79,34 +164,79 @@ def compute_legs(
     planner: Literal["grid", "visibility"] = "grid",
     search: Literal["astar", "dijkstra"] = "astar",
     workers: int | None = None,
+    cache: LegCache | None = None,
 ) -> Legs:
-    """Distances and polylines between all `points`; raises PlanningError with `.unreachable` indices."""
+    """Distances and polylines between all `points`; raises PlanningError with `.unreachable` indices.
+
+    `search`: one weighted A* per pair ("astar", the exact 16-connected free-space cost as heuristic,
+    weight ASTAR_WEIGHT) or one exact multi-target Dijkstra per source ("dijkstra"); `workers`: search
+    threads (default 2); `cache`: a LegCache to reuse per-pair results (see LegCache).
+    """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     m = len(pts)
-    clear = Clearance.from_scene(scene)
+    prep = cache.bind(scene, grid, planner) if cache is not None else _prep_for(scene, grid)
+    pairs_cache = cache.pairs if cache is not None else {}
+    clear = prep.clear
     bad = np.flatnonzero(~clear.points_free(pts)).tolist() if m else []
     if bad:
         _raise(bad, "inside an inflated obstacle or outside the boundary")
+    keys = [pts[k].tobytes() for k in range(m)]
     iu, ju = np.triu_indices(m, k=1)
-    same = np.all(pts[iu] == pts[ju], axis=1)
-    ok = same | clear.segments_clear(pts[iu], pts[ju])
+    entries: list[tuple[bool, float, np.ndarray | None] | None] = []
+    for i, j in zip(iu.tolist(), ju.tolist(), strict=True):
+        ka, kb = keys[i], keys[j]
+        entries.append(pairs_cache.get((ka, kb) if ka <= kb else (kb, ka)))
+    miss = np.array([e is None for e in entries], dtype=bool)
+    if cache is not None:
+        cache.hits += int((~miss).sum())
+        cache.misses += int(miss.sum())
+    straight_u = np.zeros(len(iu), dtype=bool)
+    have = np.flatnonzero(~miss)
+    straight_u[have] = [entries[k][0] for k in have]  # type: ignore[index]
+    mi = np.flatnonzero(miss)
+    if len(mi):
+        a, b = pts[iu[mi]], pts[ju[mi]]
+        same = np.all(a == b, axis=1)
+        straight_u[mi] = same | clear.segments_clear(a, b)
     straight = np.eye(m, dtype=bool)
-    straight[iu, ju] = straight[ju, iu] = ok
+    straight[iu, ju] = straight[ju, iu] = straight_u
     eucl = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
     dist = np.where(straight, eucl, np.inf)
-    paths: dict[tuple[int, int], np.ndarray] = {}
     raw_dist = dist.copy()
-    oi, oj = iu[~ok], ju[~ok]
-    if len(oi):
+    paths: dict[tuple[int, int], np.ndarray] = {}
+    obst = np.flatnonzero(~straight_u)
+    if len(obst):
         if planner == "visibility":
-            found = _visibility_legs(scene, clear, pts, oi, oj)
+            found = _visibility_legs(scene, prep, pts, iu[obst], ju[obst])
+            for (i, j), poly in found.items():
+                paths[(i, j)] = poly
+                dist[i, j] = dist[j, i] = raw_dist[i, j] = raw_dist[j, i] = polyline_length(poly)
         else:
-            found = _grid_legs(scene, grid, clear, pts, oi, oj, search, workers, raw_dist)
-        for (i, j), poly in found.items():
-            paths[(i, j)] = poly
-            dist[i, j] = dist[j, i] = polyline_length(poly)
-            if planner == "visibility":
-                raw_dist[i, j] = raw_dist[j, i] = dist[i, j]
+            todo = [int(k) for k in obst if miss[k]]
+            fresh = _grid_legs(grid, prep, cache, pts, keys, iu[todo], ju[todo], search, workers)
+            for k, res in zip(todo, fresh, strict=True):
+                entries[k] = res
+            for k in obst:
+                i, j = int(iu[k]), int(ju[k])
+                _, raw_len, poly = entries[k]  # type: ignore[misc]
+                if poly is None:
+                    continue
+                if keys[i] > keys[j]:
+                    poly = poly[::-1]
+                paths[(i, j)] = poly
+                dist[i, j] = dist[j, i] = polyline_length(poly)
+                raw_dist[i, j] = raw_dist[j, i] = raw_len
+    if cache is not None:
+        for k in mi:
+            i, j = int(iu[k]), int(ju[k])
+            ka, kb = keys[i], keys[j]
+            key = (ka, kb) if ka <= kb else (kb, ka)
+            if straight_u[k]:
+                pairs_cache[key] = (True, float(eucl[i, j]), None)
+            elif planner == "grid":
+                pairs_cache[key] = entries[k]  # type: ignore[assignment]
+            else:
+                pairs_cache[key] = (False, np.inf, None)  # visibility: only the straight flag is kept
     closed, via = shortest_path(
         np.where(np.isfinite(dist), dist, 0.0), directed=False, return_predecessors=True
     )
@@ -121,10 +251,12 @@ def compute_legs(
     better = closed < dist - 1e-9
     for i, j in zip(*np.nonzero(np.triu(better)), strict=True):
         paths.pop((int(i), int(j)), None)
-    for i, j in zip(iu[ok], ju[ok], strict=True):
+    for i, j in zip(iu[straight_u], ju[straight_u], strict=True):
         paths[(int(i), int(j))] = pts[[i, j]].copy()
     np.fill_diagonal(closed, 0.0)
     closed = np.minimum(closed, closed.T)
+    if cache is None:
+        prep.drop_workspaces()  # up to ~130 MB each on a 4 M-cell grid; a LegCache keeps them
     return Legs(points=pts, dist=closed, straight=straight, grid_dist=raw_dist, _paths=paths, _via=via)
 
 
@@ -141,10 +273,12 @@ def _components(adj: np.ndarray) -> np.ndarray:
 
 
 def _visibility_legs(
-    scene: Scene, clear: Clearance, pts: np.ndarray, oi: np.ndarray, oj: np.ndarray
+    scene: Scene, prep: _Prep, pts: np.ndarray, oi: np.ndarray, oj: np.ndarray
 ) -> dict[tuple[int, int], np.ndarray]:
+    if prep.graph is None:
+        prep.graph = build_graph(prep.clear, scene.inflated, scene.boundary)
     need = np.unique(np.concatenate([oi, oj]))
-    vp = shortest_paths(build_graph(clear, scene.inflated, scene.boundary), pts[need])
+    vp = shortest_paths(prep.graph, pts[need])
     pos = {int(k): n for n, k in enumerate(need)}
     out = {}
     for i, j in zip(oi, oj, strict=True):
@@ -155,7 +289,7 @@ def _visibility_legs(
 
 
 def connect(grid: Grid, clear: Clearance, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Free cells a point can fly to straight: (flat cells, cost in cells). Empty if none within reach."""
+    """Free cells a point can fly to straight: (flat row * cols + col cells, cost in cells)."""
     rows, cols = grid.shape
     r0, c0 = grid.cells(xy)[0]
     for w in (2, CONNECT_CELLS):
@@ -167,7 +301,7 @@ def connect(grid: Grid, clear: Clearance, xy: np.ndarray) -> tuple[np.ndarray, n
             continue
         ctr = grid.centers(np.column_stack([rr, cc]))
         d = np.hypot(*(ctr - xy).T)
-        order = np.argsort(d)
+        order = np.argsort(d, kind="stable")
         rr, cc, ctr, d = rr[order], cc[order], ctr[order], d[order]
         vis = clear.segments_clear(np.repeat(xy[None], len(ctr), 0), ctr)
         if not vis.any():
@@ -179,96 +313,122 @@ def connect(grid: Grid, clear: Clearance, xy: np.ndarray) -> tuple[np.ndarray, n
 
 
 def _grid_legs(
-    scene: Scene,
     grid: Grid,
-    clear: Clearance,
+    prep: _Prep,
+    cache: LegCache | None,
     pts: np.ndarray,
+    keys: list[bytes],
     oi: np.ndarray,
     oj: np.ndarray,
     search: str,
     workers: int | None,
-    raw_dist: np.ndarray,
-) -> dict[tuple[int, int], np.ndarray]:
-    rows, cols = grid.shape
-    flat = kernel.flat_blocked(grid.blocked)
-    need = np.unique(np.concatenate([oi, oj]))
-    conn = {int(k): connect(grid, clear, pts[k]) for k in need}
-    lab, _ = label(~grid.blocked)  # 4-connectivity: diagonal steps need a free side cell anyway
-    labf = lab.ravel()
-    labels = {k: set(labf[c].tolist()) for k, (c, _) in conn.items()}
-    pairs = [(int(i), int(j)) for i, j in zip(oi, oj, strict=True) if labels[int(i)] & labels[int(j)]]
+) -> list[tuple[bool, float, np.ndarray | None]]:
+    """Per pair (oi[k], oj[k]): (False, raw grid length, smoothed polyline from the smaller key's
+    point to the other's, or None if unreachable)."""
+    if len(oi) == 0:
+        return []
+    cols = grid.shape[1]
+    pg = prep.pg
+    conn_cache = cache.conn if cache is not None else {}
+    conn: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    for k in np.unique(np.concatenate([oi, oj])).tolist():
+        got = conn_cache.get(keys[k])
+        if got is None:
+            c, cost = connect(grid, prep.clear, pts[k])
+            lab = np.unique(prep.labels[c]) if len(c) else np.zeros(0, dtype=np.int64)
+            got = (pg.index(c // cols, c % cols), cost, lab)
+            conn_cache[keys[k]] = got  # type: ignore[assignment]
+        conn[k] = got  # type: ignore[assignment]
+    far = np.hypot(*(pts - prep.centre).T)
+
+    def source_first(i: int, j: int) -> tuple[int, int]:
+        """The pair's search runs from the point farther from the grid centre (ties: larger key)."""
+        return (i, j) if (far[i], keys[i]) > (far[j], keys[j]) else (j, i)
+
+    results: list[tuple[bool, float, np.ndarray | None]] = [(False, np.inf, None)] * len(oi)
+    by_src: dict[int, list[tuple[int, int]]] = {}
+    for n, (i, j) in enumerate(zip(oi.tolist(), oj.tolist(), strict=True)):
+        if len(np.intersect1d(conn[i][2], conn[j][2], assume_unique=True)) == 0:
+            continue  # different free components (or no connection): unreachable
+        s, t = source_first(i, j)
+        by_src.setdefault(s, []).append((t, n))
     inv = 1.0 / grid.cell_m
 
-    def rc_of(k: int) -> tuple[float, float]:
-        return (pts[k, 1] - grid.y0) * inv - 0.5, (pts[k, 0] - grid.x0) * inv - 0.5
-
-    def raw(k_from: int, k_to: int, cells: np.ndarray) -> np.ndarray:
-        ctr = grid.centers(np.column_stack([cells // cols, cells % cols]))
-        return np.vstack([pts[k_from], ctr, pts[k_to]])
-
-    def delta(k: int) -> float:
-        cells, cost = conn[k]
-        hr, hc = rc_of(k)
-        dr, dc = np.abs(cells // cols - hr), np.abs(cells % cols - hc)
-        octile = np.maximum(dr, dc) + (math.sqrt(2) - 1) * np.minimum(dr, dc)
-        return float(np.max(octile - cost)) + 1e-9
-
-    deltas = {k: delta(k) for k in conn if len(conn[k][0])}
-    local = __import__("threading").local()
-
-    def ws() -> Workspace:
-        if not hasattr(local, "ws"):
-            local.ws = Workspace(rows * cols)
-        return local.ws
-
-    def one_pair(pair: tuple[int, int]) -> tuple[tuple[int, int], np.ndarray | None]:
-        i, j = pair
-        w = ws()
-        (si, sc), (gi, gc) = conn[i], conn[j]
-        best, cell, _ = kernel.run(
-            w,
-            flat,
-            cols,
-            si,
-            sc,
-            gi,
-            np.zeros(len(gi), dtype=np.int64),
-            gc,
-            1,
-            hmode=H_OCTILE,
-            hrc=rc_of(j),
-            hdelta=deltas[j],
-            hweight=1.0 + 1e-9,
-        )
-        if not np.isfinite(best[0]):
-            return pair, None
-        return pair, raw(i, j, kernel.trace(w.pred, np.int64(cell[0])))
-
-    def one_source(item: tuple[int, list[int]]) -> list[tuple[tuple[int, int], np.ndarray | None]]:
-        i, js = item
-        w = ws()
-        si, sc = conn[i]
-        gi = np.concatenate([conn[j][0] for j in js])
-        gt = np.concatenate([np.full(len(conn[j][0]), t) for t, j in enumerate(js)])
-        gc = np.concatenate([conn[j][1] for j in js])
-        best, cell, _ = kernel.run(w, flat, cols, si, sc, gi, gt, gc, len(js), hmode=H_NONE)
-        return [
-            ((i, j), raw(i, j, kernel.trace(w.pred, np.int64(cell[t]))) if np.isfinite(best[t]) else None)
-            for t, j in enumerate(js)
-        ]
+    def one_source(item: tuple[int, list[tuple[int, int]]]) -> list[tuple]:
+        s, tgts = item
+        w = prep.workspace()
+        try:
+            si, sc, _ = conn[s]
+            found: list[tuple[int, int, np.ndarray]] = []  # (n, target, padded cells)
+            if search == "astar":
+                gi = np.concatenate([conn[t][0] for t, _ in tgts])
+                gc = np.concatenate([conn[t][1] for t, _ in tgts])
+                gstart = np.zeros(len(tgts) + 1, dtype=np.int64)
+                gstart[1:] = np.cumsum([len(conn[t][0]) for t, _ in tgts])
+                tt = np.array([t for t, _ in tgts])
+                hr = (pts[tt, 1] - grid.y0) * inv - 0.5 + PAD
+                hc = (pts[tt, 0] - grid.x0) * inv - 0.5 + PAD
+                rc = pg.rc(gi) + PAD
+                owner = np.repeat(np.arange(len(tgts)), np.diff(gstart))
+                slack = gauge16(rc[:, 0] - hr[owner], rc[:, 1] - hc[owner]) - gc
+                hdelta = np.maximum(np.maximum.reduceat(slack, gstart[:-1]), 0.0) + 1e-9
+                if w.gen + len(tgts) >= 2**30 - 2:  # keep the generations of this batch contiguous
+                    w.gen = 2**30
+                gens = [w.next_gen() for _ in tgts]
+                cells, cstart, _cost, _ex = kernel.astar_many(
+                    pg.flat, np.int64(pg.cols_p), pg.off, pg.s1, pg.s2, pg.step,
+                    w.state, w.gmark, w.g, w.pred, w.heap_k, w.heap_v, np.int64(gens[0]),
+                    np.ascontiguousarray(si, dtype=np.int64), np.ascontiguousarray(sc, dtype=np.float64),
+                    np.ascontiguousarray(gi, dtype=np.int64), np.ascontiguousarray(gc, dtype=np.float64),
+                    gstart, hr, hc, hdelta, float(ASTAR_WEIGHT),
+                )  # fmt: skip
+                for q, (t, n) in enumerate(tgts):
+                    if cstart[q + 1] > cstart[q]:
+                        found.append((n, t, cells[cstart[q] : cstart[q + 1]]))
+            else:
+                gi = np.concatenate([conn[t][0] for t, _ in tgts])
+                gt = np.concatenate([np.full(len(conn[t][0]), q) for q, (t, _) in enumerate(tgts)])
+                gc = np.concatenate([conn[t][1] for t, _ in tgts])
+                best, cell, _ = kernel.run(w, pg, si, sc, gi, gt, gc, len(tgts), hmode=H_NONE)
+                for q, (t, n) in enumerate(tgts):
+                    if np.isfinite(best[q]):
+                        found.append((n, t, kernel.trace(w.pred, np.int64(cell[q]))))
+        finally:
+            prep.pool.put(w)
+        cells = [pg.rc(c) for _, _, c in found]
+        ends = np.array([[*pts[s], *pts[t]] for _, t, _ in found]).reshape(-1, 4)
+        pulled, tight = smooth_cells(grid, prep.corners, cells, ends)
+        out = []
+        for (n, t, _), rc, pu, ti in zip(found, cells, pulled, tight, strict=True):
+            out.append((n, s, t, rc, pu, ti))
+        return out
 
     nthreads = workers or min(2, os.cpu_count() or 1)
-    if search == "dijkstra":
-        by_src: dict[int, list[int]] = {}
-        for i, j in pairs:
-            by_src.setdefault(i, []).append(j)
+    items = sorted(by_src.items(), key=lambda kv: -len(kv[1]))
+    if nthreads > 1 and len(items) > 1:
         with ThreadPoolExecutor(nthreads) as ex:
-            results = [r for chunk in ex.map(one_source, by_src.items()) for r in chunk]
+            done = [r for chunk in ex.map(one_source, items) for r in chunk]
     else:
-        with ThreadPoolExecutor(nthreads) as ex:
-            results = list(ex.map(one_pair, pairs, chunksize=max(1, len(pairs) // (8 * nthreads))))
-    found = [(p, poly) for p, poly in results if poly is not None]
-    for (i, j), poly in found:
-        raw_dist[i, j] = raw_dist[j, i] = polyline_length(poly)
-    smooth = smooth_legs(clear, grid, [poly for _, poly in found])
-    return {p: s for (p, _), s in zip(found, smooth, strict=True)}
+        done = [r for it in items for r in one_source(it)]
+
+    def raw(k: int) -> np.ndarray:
+        _, s, t, rc, _, _ = done[k]
+        return np.vstack([pts[s], grid.centers(rc), pts[t]])
+
+    final = [ti for *_, ti in done]
+    bad = bad_legs(prep.clear, final)
+    if len(bad):  # rare: the pulled polyline (grid line of sight), then the raw grid polyline
+        for k in bad:
+            final[k] = done[k][4]
+        still = bad[bad_legs(prep.clear, [final[k] for k in bad])]
+        for k in still:
+            final[k] = raw(int(k))
+        worst = still[bad_legs(prep.clear, [final[k] for k in still])]
+        if len(worst):
+            raise SafetyError(f"legs {worst.tolist()}: no smoothed or grid polyline is clear (a bug)")
+    for k, (n, s, t, _, _, _) in enumerate(done):
+        poly = final[k]
+        if keys[s] > keys[t]:
+            poly = poly[::-1]
+        results[n] = (False, polyline_length(raw(k)), np.ascontiguousarray(poly))
+    return results

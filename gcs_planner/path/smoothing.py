@@ -1,27 +1,69 @@
 """Any-angle smoothing of grid legs, checked against the exact inflated obstacles.
 
-An 8-connected grid path is 6-8 % longer than the true shortest path and has a vertex per cell.
-Three steps bring it to within a fraction of a percent with a handful of vertices:
-1. string pulling on the grid (numba): from each kept vertex jump to the farthest cell of the path
-   it sees on the grid (gallop + bisection), a conservative, cheap check;
-2. vertex removal with the exact check (shapely), vectorised over all legs;
-3. corner tightening: a bend a-v-b is replaced by the convex hull chain of the obstacle pieces inside
-   the triangle (a, v, b), pushed out by 1 mm. The triangle's sides are clear, so the chain is the
-   taut string from a to b on v's side; it makes the path hug the obstacle corners exactly.
-Every change is taken only if the exact check passes; the final legs are re-verified as a whole.
+A grid path has a vertex per cell and is a few percent longer than the true shortest path. Two
+numba steps, batched over all the legs of one search, bring it to the taut string in its homotopy:
+1. string pulling on the grid: from each kept vertex jump to the farthest cell of the path it sees
+   on the grid (gallop + bisection), a conservative check, so every pulled segment is clear;
+2. corner tightening: a bend a-v-b (both sides clear) is replaced by the convex chain, on v's side,
+   of a, b and the obstacle corners inside the triangle (a, v, b). Since the triangle's sides are
+   clear, an obstacle meets the triangle only through its base a-b, so its hull vertices there are
+   its convex corners: the chain is the taut string from a to b. Corners are the visibility
+   graph's (convex obstacle corners and reflex boundary corners, pushed 3 cm into free space),
+   looked up in a bucket grid. Repeated until no bend changes; each change shortens the leg.
+Every final segment is then checked exactly (shapely, one vectorised call); a leg that fails falls
+back to its pulled polyline, then to its raw grid polyline.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
-import shapely
 from numba import njit
 
 from gcs_planner.errors import SafetyError
 from gcs_planner.grid import Grid
 from gcs_planner.path.clearance import Clearance, grid_los
 
-PUSH_M = 1e-3  # how far hull-chain vertices are pushed off the obstacles
+MAX_PASSES = 24
+
+
+@dataclass(frozen=True)
+class CornerIndex:
+    """Bend corners in a bucket grid: `at` the polygon corner, `xy` pushed into free space."""
+
+    at: np.ndarray
+    xy: np.ndarray
+    start: np.ndarray  # (nbx * nby + 1,) CSR into `items`, bucket b = by * nbx + bx (by `at`)
+    items: np.ndarray
+    x0: float
+    y0: float
+    size: float
+    nbx: int
+    nby: int
+
+    @classmethod
+    def build(cls, at: np.ndarray, xy: np.ndarray, extent: tuple[float, float, float, float]) -> CornerIndex:
+        at = np.ascontiguousarray(at, dtype=np.float64).reshape(-1, 2)
+        xy = np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2)
+        x0, y0, x1, y1 = extent
+        pad = 1.0
+        x0, y0, x1, y1 = x0 - pad, y0 - pad, x1 + pad, y1 + pad
+        if len(at):
+            x0, y0 = min(x0, float(at[:, 0].min())), min(y0, float(at[:, 1].min()))
+            x1, y1 = max(x1, float(at[:, 0].max())), max(y1, float(at[:, 1].max()))
+        area = max((x1 - x0) * (y1 - y0), 1.0)
+        size = max(2.0, math.sqrt(area / max(len(at), 1)))
+        nbx = max(1, math.ceil((x1 - x0) / size) + 1)
+        nby = max(1, math.ceil((y1 - y0) / size) + 1)
+        bx = np.clip(((at[:, 0] - x0) / size).astype(np.int64), 0, nbx - 1)
+        by = np.clip(((at[:, 1] - y0) / size).astype(np.int64), 0, nby - 1)
+        b = by * nbx + bx
+        order = np.argsort(b, kind="stable").astype(np.int64)
+        start = np.zeros(nbx * nby + 1, dtype=np.int64)
+        np.add.at(start, b + 1, 1)
+        return cls(at, xy, np.cumsum(start), order, x0, y0, size, nbx, nby)
 
 
 @njit(cache=True, nogil=True)
@@ -61,194 +103,248 @@ def pull_grid(blocked, xy):
     return keep[:m]
 
 
-def _grid_pull(grid: Grid, poly: np.ndarray) -> np.ndarray:
-    """Pull the cell-centre part of [P, centres..., Q]; P and Q stay attached to their end cells."""
-    if len(poly) <= 3:
-        return poly
-    inner = poly[1:-1]
-    cu = np.ascontiguousarray((inner - [grid.x0, grid.y0]) / grid.cell_m, dtype=np.float64)
-    keep = pull_grid(grid.blocked, cu)
-    return np.vstack([poly[:1], inner[keep], poly[-1:]])
+@njit(cache=True, nogil=True)
+def _band_x(ax, ay, bx, by, ylo, yhi, lo, hi):
+    """Widen [lo, hi] by the x-range of segment a-b inside the band ylo <= y <= yhi."""
+    if ay > by:
+        ax, ay, bx, by = bx, by, ax, ay
+    if by < ylo or ay > yhi:
+        return lo, hi
+    if by - ay < 1e-12:
+        return min(lo, ax, bx), max(hi, ax, bx)
+    t0 = max(0.0, (ylo - ay) / (by - ay))
+    t1 = min(1.0, (yhi - ay) / (by - ay))
+    xa = ax + t0 * (bx - ax)
+    xb = ax + t1 * (bx - ax)
+    return min(lo, xa, xb), max(hi, xa, xb)
 
 
-def _removal(clear: Clearance, legs: list[np.ndarray], rounds: int = 8) -> list[np.ndarray]:
-    """Drop interior vertices whose neighbours see each other exactly (alternate parities)."""
-    legs = list(legs)
-    for _ in range(rounds):
+@njit(cache=True, nogil=True)
+def _chain(ax, ay, vx, vy, bx, by, at, xy, start, items, gx0, gy0, gs, nbx, nby, cand, out):
+    """Taut chain a -> b around the corners inside triangle (a, v, b): interior vertices into `out`.
+
+    Returns their count (0: straight a-b), or -1 when v must stay (numerical trouble).
+    """
+    side = (bx - ax) * (vy - ay) - (by - ay) * (vx - ax)
+    if abs(side) < 1e-12:
+        return 0
+    s = 1.0 if side > 0 else -1.0
+    ymin = min(ay, vy, by)
+    ymax = max(ay, vy, by)
+    r0 = max(0, int((ymin - gy0) / gs))
+    r1 = min(nby - 1, int((ymax - gy0) / gs))
+    nc = 0
+    eps = 1e-9
+    for r in range(r0, r1 + 1):
+        ylo = gy0 + r * gs
+        yhi = ylo + gs
+        lo, hi = np.inf, -np.inf
+        lo, hi = _band_x(ax, ay, vx, vy, ylo, yhi, lo, hi)
+        lo, hi = _band_x(vx, vy, bx, by, ylo, yhi, lo, hi)
+        lo, hi = _band_x(bx, by, ax, ay, ylo, yhi, lo, hi)
+        if lo > hi:
+            continue
+        c0 = max(0, int((lo - gx0) / gs))
+        c1 = min(nbx - 1, int((hi - gx0) / gs))
+        for c in range(c0, c1 + 1):
+            bk = r * nbx + c
+            for e in range(start[bk], start[bk + 1]):
+                k = items[e]
+                px = at[k, 0]
+                py = at[k, 1]
+                if s * ((bx - ax) * (py - ay) - (by - ay) * (px - ax)) < -eps:
+                    continue
+                if s * ((vx - bx) * (py - by) - (vy - by) * (px - bx)) < -eps:
+                    continue
+                if s * ((ax - vx) * (py - vy) - (ay - vy) * (px - vx)) < -eps:
+                    continue
+                qx = xy[k, 0]
+                qy = xy[k, 1]
+                if s * ((bx - ax) * (qy - ay) - (by - ay) * (qx - ax)) <= 1e-12:
+                    continue
+                cand[nc, 0] = qx
+                cand[nc, 1] = qy
+                nc += 1
+    if nc == 0:
+        return 0
+    # gift wrapping from a to b: the next vertex has no candidate strictly on v's side of the edge
+    qx, qy = ax, ay
+    m = 0
+    for _ in range(nc + 2):
+        px, py = bx, by
+        dp = (px - qx) ** 2 + (py - qy) ** 2
+        for i in range(nc):
+            rx = cand[i, 0]
+            ry = cand[i, 1]
+            dr = (rx - qx) ** 2 + (ry - qy) ** 2
+            if dr < 1e-18:
+                continue
+            cr = s * ((px - qx) * (ry - qy) - (py - qy) * (rx - qx))
+            if cr > 1e-12 or (cr >= -1e-12 and dr > dp):
+                px, py, dp = rx, ry, dr
+        if px == bx and py == by:
+            return m
+        out[m, 0] = px
+        out[m, 1] = py
+        m += 1
+        qx, qy = px, py
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def tighten(poly, at, xy, start, items, gx0, gy0, gs, nbx, nby):
+    """Tighten every bend of `poly` (segments clear) around the corners until none changes."""
+    cand = np.empty((at.shape[0] + 1, 2))
+    chain = np.empty((at.shape[0] + 1, 2))
+    cur = poly.copy()
+    for _ in range(MAX_PASSES):
+        n = cur.shape[0]
+        if n <= 2:
+            break
+        cap = 2 * n + 16
+        out = np.empty((cap, 2))
+        out[0] = cur[0]
+        m = 1
         changed = False
-        for parity in (1, 0):
-            owner, pos = [], []
-            for li, p in enumerate(legs):
-                idx = np.arange(1, len(p) - 1)
-                idx = idx[idx % 2 == parity]
-                owner.append(np.full(len(idx), li))
-                pos.append(idx)
-            if not owner:
-                continue
-            own = np.concatenate(owner)
-            ps = np.concatenate(pos)
-            if len(own) == 0:
-                continue
-            a = np.array([legs[o][i - 1] for o, i in zip(own, ps, strict=True)])
-            b = np.array([legs[o][i + 1] for o, i in zip(own, ps, strict=True)])
-            ok = clear.segments_clear(a, b)
-            if not ok.any():
-                continue
-            changed = True
-            drop: dict[int, list[int]] = {}
-            for o, i in zip(own[ok], ps[ok], strict=True):
-                drop.setdefault(int(o), []).append(int(i))
-            for o, idx in drop.items():
-                legs[o] = np.delete(legs[o], idx, axis=0)
+        for i in range(1, n - 1):
+            ax, ay = out[m - 1, 0], out[m - 1, 1]
+            vx, vy = cur[i, 0], cur[i, 1]
+            bx, by = cur[i + 1, 0], cur[i + 1, 1]
+            cnt = _chain(ax, ay, vx, vy, bx, by, at, xy, start, items, gx0, gy0, gs, nbx, nby, cand, chain)
+            take = False
+            if cnt >= 0:
+                old = math.hypot(vx - ax, vy - ay) + math.hypot(bx - vx, by - vy)
+                px, py = ax, ay
+                new = 0.0
+                for k in range(cnt):
+                    new += math.hypot(chain[k, 0] - px, chain[k, 1] - py)
+                    px, py = chain[k, 0], chain[k, 1]
+                new += math.hypot(bx - px, by - py)
+                take = new < old - 1e-9
+            if not take:
+                cnt = 1
+                chain[0, 0] = vx
+                chain[0, 1] = vy
+            else:
+                changed = True
+            if m + cnt + 2 > cap:
+                cap = 2 * (m + cnt + 2)
+                grown = np.empty((cap, 2))
+                grown[:m] = out[:m]
+                out = grown
+            for k in range(cnt):
+                out[m] = chain[k]
+                m += 1
+        out[m] = cur[n - 1]
+        m += 1
+        cur = out[:m].copy()
         if not changed:
             break
-    return legs
+    return cur
 
 
-def _chain(hull_xy: np.ndarray, a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray | None:
-    """Interior vertices of the hull arc from a to b on v's side, pushed outward by PUSH_M."""
-    ring = hull_xy[:-1]
-    ia = int(np.argmin(np.hypot(*(ring - a).T)))
-    ib = int(np.argmin(np.hypot(*(ring - b).T)))
-    if ia == ib:
-        return None
-    n = len(ring)
-    fwd = ring[[(ia + k) % n for k in range((ib - ia) % n + 1)]]
-    bwd = ring[[(ia - k) % n for k in range((ia - ib) % n + 1)]]
+@njit(cache=True, nogil=True)
+def smooth_batch(blocked, cells, cstart, ends, gx, gy, cell, at, xy, start, items, bx0, by0, bs, nbx, nby):
+    """Pull and tighten legs [P, centres of cells[cstart[i]:cstart[i+1]] (row, col), Q]; ENU out.
 
-    def length(p: np.ndarray) -> float:
-        return float(np.hypot(*np.diff(p, axis=0).T).sum())
-
-    arc = fwd if length(fwd) >= length(bwd) else bwd
-    inner = arc[1:-1]
-    if len(inner) == 0:
-        return inner
-    side = np.sign((b[0] - a[0]) * (v[1] - a[1]) - (b[1] - a[1]) * (v[0] - a[0]))
-    full = np.vstack([a, inner, b])
-    d = np.diff(full, axis=0)
-    d /= np.maximum(np.hypot(*d.T), 1e-12)[:, None]
-    # outward: left normal when the chain bulges to the left of a->b
-    nrm = side * np.column_stack([-d[:, 1], d[:, 0]])
-    bis = nrm[:-1] + nrm[1:]
-    bl = np.maximum(np.hypot(*bis.T), 1e-12)
-    bis /= bl[:, None]
-    cosv = np.maximum(np.einsum("ij,ij->i", bis, nrm[:-1]), 0.2)
-    return inner + bis * (PUSH_M / cosv)[:, None]
-
-
-def _tighten(clear: Clearance, legs: list[np.ndarray], parity: int) -> list[np.ndarray]:
-    """Replace bends a-v-b (at interior positions of one parity) by the hull chain around the obstacles."""
-    legs = list(legs)
-    own_l, pos_l = [], []
-    for li, p in enumerate(legs):
-        idx = np.arange(1, len(p) - 1)
-        idx = idx[idx % 2 == parity]
-        own_l.append(np.full(len(idx), li))
-        pos_l.append(idx)
-    if not own_l:
-        return legs
-    own = np.concatenate(own_l)
-    ps = np.concatenate(pos_l)
-    if len(own) == 0:
-        return legs
-    a = np.array([legs[o][i - 1] for o, i in zip(own, ps, strict=True)])
-    v = np.array([legs[o][i] for o, i in zip(own, ps, strict=True)])
-    b = np.array([legs[o][i + 1] for o, i in zip(own, ps, strict=True)])
-    cross = (v[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1]) - (v[:, 1] - a[:, 1]) * (b[:, 0] - a[:, 0])
-    live = np.abs(cross) > 1e-9
-    if not live.any():
-        return legs
-    own, ps, a, v, b = own[live], ps[live], a[live], v[live], b[live]
-    tris = shapely.polygons(np.stack([a, v, b, a], axis=1))
-    pieces_idx, pieces = [], []
-    if len(clear.parts):
-        ti, pi = clear.tree.query(tris, predicate="intersects")
-        if len(ti):
-            pieces.append(shapely.intersection(tris[ti], clear.parts[pi]))
-            pieces_idx.append(ti)
-    if clear.boundary is not None:
-        out = shapely.difference(tris, clear.boundary)
-        pieces.append(out)
-        pieces_idx.append(np.arange(len(tris)))
-    if not pieces:
-        return legs
-    geoms = np.concatenate(pieces)
-    gidx = np.concatenate(pieces_idx)
-    coords, ci = shapely.get_coordinates(geoms, return_index=True)
-    ci = gidx[ci]
-    allc = np.vstack([coords, a, b])
-    alli = np.concatenate([ci, np.arange(len(tris)), np.arange(len(tris))])
-    order = np.argsort(alli, kind="stable")
-    mp = shapely.multipoints(allc[order], indices=alli[order])
-    hulls = shapely.convex_hull(mp)
-    has = np.bincount(ci, minlength=len(tris)) > 0
-    cand_owner, cand_pos, cand_poly = [], [], []
-    for k in np.flatnonzero(has):
-        h = hulls[k]
-        if shapely.get_type_id(h) != 3:  # not a polygon: nothing to wrap around
-            continue
-        chain = _chain(shapely.get_coordinates(h.exterior), a[k], b[k], v[k])
-        if chain is None:
-            continue
-        new = np.vstack([a[k], chain, b[k]])
-        old = np.hypot(*(v[k] - a[k])) + np.hypot(*(b[k] - v[k]))
-        if float(np.hypot(*np.diff(new, axis=0).T).sum()) < old - 1e-9:
-            cand_owner.append(int(own[k]))
-            cand_pos.append(int(ps[k]))
-            cand_poly.append(new)
-    if not cand_poly:
-        return legs
-    seg_a = np.vstack([p[:-1] for p in cand_poly])
-    seg_b = np.vstack([p[1:] for p in cand_poly])
-    seg_of = np.concatenate([np.full(len(p) - 1, i) for i, p in enumerate(cand_poly)])
-    ok_seg = clear.segments_clear(seg_a, seg_b)
-    bad = np.bincount(seg_of[~ok_seg], minlength=len(cand_poly)) > 0
-    repl: dict[int, list[tuple[int, np.ndarray]]] = {}
-    for i in np.flatnonzero(~bad):
-        repl.setdefault(cand_owner[i], []).append((cand_pos[i], cand_poly[i][1:-1]))
-    for o, items in repl.items():
-        p = legs[o]
-        parts = []
-        last = 0
-        for pos, chain in sorted(items, key=lambda t: t[0]):
-            parts.append(p[last:pos])
-            parts.append(chain)
-            last = pos + 1
-        parts.append(p[last:])
-        legs[o] = np.vstack(parts)
-    return legs
+    `ends[i]` = (Px, Py, Qx, Qy). Returns (pulled, pulled_start, tight, tight_start), CSR.
+    """
+    nl = cstart.shape[0] - 1
+    pulled_parts = []
+    tight_parts = []
+    pstart = np.zeros(nl + 1, dtype=np.int64)
+    tstart = np.zeros(nl + 1, dtype=np.int64)
+    for li in range(nl):
+        k0, k1 = cstart[li], cstart[li + 1]
+        k = k1 - k0
+        cu = np.empty((k, 2))
+        for t in range(k):
+            cu[t, 0] = cells[k0 + t, 1] + 0.5
+            cu[t, 1] = cells[k0 + t, 0] + 0.5
+        keep = pull_grid(blocked, cu)
+        poly = np.empty((keep.shape[0] + 2, 2))
+        poly[0, 0] = ends[li, 0]
+        poly[0, 1] = ends[li, 1]
+        for t in range(keep.shape[0]):
+            poly[t + 1, 0] = gx + cu[keep[t], 0] * cell
+            poly[t + 1, 1] = gy + cu[keep[t], 1] * cell
+        poly[-1, 0] = ends[li, 2]
+        poly[-1, 1] = ends[li, 3]
+        tight = tighten(poly, at, xy, start, items, bx0, by0, bs, nbx, nby)
+        pulled_parts.append(poly)
+        tight_parts.append(tight)
+        pstart[li + 1] = pstart[li] + poly.shape[0]
+        tstart[li + 1] = tstart[li] + tight.shape[0]
+    pulled = np.empty((pstart[nl], 2))
+    tight_all = np.empty((tstart[nl], 2))
+    for li in range(nl):
+        pulled[pstart[li] : pstart[li + 1]] = pulled_parts[li]
+        tight_all[tstart[li] : tstart[li + 1]] = tight_parts[li]
+    return pulled, pstart, tight_all, tstart
 
 
-def smooth_legs(clear: Clearance, grid: Grid, raw: list[np.ndarray], cycles: int = 3) -> list[np.ndarray]:
-    """Smooth raw legs [P, cell centres..., Q] (segments clear) into short, exactly clear polylines."""
-    legs = [_grid_pull(grid, p) for p in raw]
-    for _ in range(cycles):
-        legs = _removal(clear, legs)
-        before = sum(len(p) for p in legs)
-        legs = _tighten(clear, legs, 1)
-        legs = _tighten(clear, legs, 0)
-        if sum(len(p) for p in legs) == before and _ == cycles - 1:
-            break
-    legs = _removal(clear, legs)
-    return verified(clear, legs, raw)
+def split(xy: np.ndarray, start: np.ndarray) -> list[np.ndarray]:
+    return [xy[start[i] : start[i + 1]] for i in range(len(start) - 1)]
 
 
-def verified(clear: Clearance, legs: list[np.ndarray], fallback: list[np.ndarray]) -> list[np.ndarray]:
-    """The final exact check over all segments; a failing leg falls back to its raw grid polyline."""
+def smooth_cells(
+    grid: Grid, corners: CornerIndex, cells: list[np.ndarray], ends: np.ndarray
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """(pulled, tightened) ENU polylines of legs given as (k, 2) row/col cell paths and (m, 4) ends."""
+    if not cells:
+        return [], []
+    cstart = np.zeros(len(cells) + 1, dtype=np.int64)
+    cstart[1:] = np.cumsum([len(c) for c in cells])
+    cat = np.ascontiguousarray(np.vstack(cells), dtype=np.int64)
+    pulled, ps, tight, ts = smooth_batch(
+        grid.blocked,
+        cat,
+        cstart,
+        np.ascontiguousarray(ends, dtype=np.float64),
+        float(grid.x0),
+        float(grid.y0),
+        float(grid.cell_m),
+        corners.at,
+        corners.xy,
+        corners.start,
+        corners.items,
+        float(corners.x0),
+        float(corners.y0),
+        float(corners.size),
+        np.int64(corners.nbx),
+        np.int64(corners.nby),
+    )
+    return split(pulled, ps), split(tight, ts)
+
+
+def bad_legs(clear: Clearance, legs: list[np.ndarray]) -> np.ndarray:
+    """Indices of legs with a segment that is not exactly clear (one vectorised check)."""
     if not legs:
-        return legs
-    seg_a = np.vstack([p[:-1] for p in legs if len(p) > 1] or [np.zeros((0, 2))])
-    seg_b = np.vstack([p[1:] for p in legs if len(p) > 1] or [np.zeros((0, 2))])
-    seg_of = np.concatenate(
-        [np.full(len(p) - 1, i) for i, p in enumerate(legs) if len(p) > 1] or [[]]
-    ).astype(int)
+        return np.zeros(0, dtype=np.int64)
+    multi = [p for p in legs if len(p) > 1]
+    if not multi:
+        return np.zeros(0, dtype=np.int64)
+    seg_a = np.vstack([p[:-1] for p in multi])
+    seg_b = np.vstack([p[1:] for p in multi])
+    owner = np.flatnonzero([len(p) > 1 for p in legs])
+    seg_of = np.repeat(owner, [len(p) - 1 for p in multi])
     ok = clear.segments_clear(seg_a, seg_b)
-    bad = set(np.unique(seg_of[~ok]).tolist())
+    return np.unique(seg_of[~ok])
+
+
+def verified(clear: Clearance, legs: list[np.ndarray], *fallbacks: list[np.ndarray]) -> list[np.ndarray]:
+    """Legs whose every segment is exactly clear: a failing leg takes its first clear fallback."""
     out = list(legs)
-    for i in bad:
-        if not clear.polyline_clear(fallback[i]):
-            raise SafetyError(f"leg {i}: neither the smoothed nor the grid polyline is clear (a bug)")
-        out[i] = fallback[i]
+    bad = bad_legs(clear, out)
+    for fb in fallbacks:
+        if len(bad) == 0:
+            return out
+        for i in bad:
+            out[i] = fb[i]
+        sub = bad_legs(clear, [out[i] for i in bad])
+        bad = bad[sub]
+    if len(bad):
+        raise SafetyError(f"legs {bad.tolist()}: no smoothed or grid polyline is clear (a bug)")
     return out
 
 

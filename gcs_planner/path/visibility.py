@@ -1,10 +1,11 @@
 """Exact any-angle planner: shortest paths on the visibility graph of the inflated obstacles.
 
 In a polygonal free space a shortest path bends only at convex obstacle corners (and reflex
-boundary corners). Those corners, pushed 1 mm into free space so that edges along a polygon do not
-touch it, plus the query points are the nodes; an edge joins two nodes when it is tangent at both
-ends (no shortest path turns elsewhere, which prunes most pairs cheaply) and exactly clear. Used as
-a planner and as the reference the grid planner is measured against.
+boundary corners). Those corners, pushed PUSH_M into free space so that edges along a polygon do
+not touch it, plus the query points are the nodes; an edge joins two nodes when it is tangent at
+both ends (no shortest path turns elsewhere: a numba O(V^2) test with O(E) memory) and exactly
+clear (a numba edge-crossing pass rejects most blocked candidates, shapely decides the rest, in
+chunks). Used as a planner and as the reference the grid planner is measured against.
 """
 
 from __future__ import annotations
@@ -13,13 +14,18 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 
 from gcs_planner.path.clearance import Clearance
 
-PUSH_M = 1e-3
+# Corners are pushed this far into free space, so that legs along a polygon edge do not touch it;
+# 3 cm rather than 1 mm also covers the inflated polygons' chords, which lie up to ~2.6 cm inside
+# the true margin disc on arcs (buffer quad_segs 8, 3 m margin) and would otherwise bring a leg
+# hugging an arc inside the independent safety check's 2 cm tolerance.
+PUSH_M = 0.03
 
 
 @dataclass(frozen=True)
@@ -84,6 +90,50 @@ def _tangent(c: Corners, idx: np.ndarray, other: np.ndarray) -> np.ndarray:
     return s1 * s2 >= -1e-12
 
 
+@njit(cache=True, nogil=True)
+def _bitangent_pairs(at, prv, nxt, other, self_pairs):
+    """Pairs (i, j) (i < j when `self_pairs`, else i corner, j other point) tangent at their corners.
+
+    Two passes (count, fill) so the output is exact-size; O(V^2) flops, no O(V^2) memory.
+    """
+    nv = at.shape[0]
+    no = other.shape[0]
+    out_i = np.empty(0, dtype=np.int64)
+    out_j = np.empty(0, dtype=np.int64)
+    for rep in range(2):
+        cnt = 0
+        for i in range(nv):
+            ax = at[i, 0]
+            ay = at[i, 1]
+            px = prv[i, 0] - ax
+            py = prv[i, 1] - ay
+            qx = nxt[i, 0] - ax
+            qy = nxt[i, 1] - ay
+            j0 = i + 1 if self_pairs else 0
+            for j in range(j0, no):
+                dx = other[j, 0] - ax
+                dy = other[j, 1] - ay
+                if (dx * py - dy * px) * (dx * qy - dy * qx) < -1e-12:
+                    continue
+                if self_pairs:
+                    bx = other[j, 0]
+                    by = other[j, 1]
+                    ux = prv[j, 0] - bx
+                    uy = prv[j, 1] - by
+                    wx = nxt[j, 0] - bx
+                    wy = nxt[j, 1] - by
+                    if (-dx * uy + dy * ux) * (-dx * wy + dy * wx) < -1e-12:
+                        continue
+                if rep == 1:
+                    out_i[cnt] = i
+                    out_j[cnt] = j
+                cnt += 1
+        if rep == 0:
+            out_i = np.empty(cnt, dtype=np.int64)
+            out_j = np.empty(cnt, dtype=np.int64)
+    return out_i, out_j
+
+
 @dataclass(frozen=True)
 class VisibilityGraph:
     corners: Corners
@@ -95,11 +145,8 @@ def build_graph(
     clear: Clearance, inflated: Polygon | MultiPolygon, boundary: Polygon | None
 ) -> VisibilityGraph:
     c = corners(inflated, boundary, clear)
-    v = len(c.xy)
-    iu, ju = np.triu_indices(v, k=1)
-    ok = _tangent(c, iu, c.at[ju]) & _tangent(c, ju, c.at[iu])
-    iu, ju = iu[ok], ju[ok]
-    vis = clear.segments_clear(c.xy[iu], c.xy[ju]) if len(iu) else np.zeros(0, dtype=bool)
+    iu, ju = _bitangent_pairs(c.at, c.prev, c.next, c.at, True)
+    vis = _clear_chunked(clear, c.xy[iu], c.xy[ju])
     iu, ju = iu[vis], ju[vis]
     return VisibilityGraph(c, (iu, ju, np.hypot(*(c.xy[iu] - c.xy[ju]).T)), clear)
 
@@ -125,17 +172,24 @@ class VisibilityPaths:
         return self.nodes[seq[::-1]]
 
 
+def _clear_chunked(clear: Clearance, a: np.ndarray, b: np.ndarray, chunk: int = 200_000) -> np.ndarray:
+    """Exact segment checks in bounded-memory chunks."""
+    if len(a) == 0:
+        return np.zeros(0, dtype=bool)
+    return np.concatenate(
+        [clear.segments_clear(a[k : k + chunk], b[k : k + chunk]) for k in range(0, len(a), chunk)]
+    )
+
+
 def shortest_paths(vg: VisibilityGraph, points: np.ndarray) -> VisibilityPaths:
     """All-pairs shortest paths between `points` (assumed free) through the corner graph."""
     pts = np.asarray(points, dtype=np.float64)
     m, v = len(pts), len(vg.corners.xy)
     c = vg.corners
     rows, cols, w = [vg.edges[0]], [vg.edges[1]], [vg.edges[2]]
-    if v:
-        pi, ci = np.divmod(np.arange(m * v), v)
-        ok = _tangent(c, ci, pts[pi])
-        pi, ci = pi[ok], ci[ok]
-        vis = vg.clear.segments_clear(pts[pi], c.xy[ci])
+    if v and m:
+        ci, pi = _bitangent_pairs(c.at, c.prev, c.next, pts, False)
+        vis = _clear_chunked(vg.clear, pts[pi], c.xy[ci])
         pi, ci = pi[vis], ci[vis]
         rows.append(v + pi)
         cols.append(ci)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from gcs_planner.coverage.sweep import DEFAULT_WEIGHTS, choose, default_radii, sweep
+from gcs_planner.coverage.sweep import choose, default_radii, sweep
 from gcs_planner.field import Field, load_field
 from gcs_planner.georoute import GeoRoute
 from gcs_planner.georoute_from_plan import to_georoute
@@ -16,7 +16,8 @@ from gcs_planner.plan import Plan, PlanCache, PlanOptions, plan_route
 from gcs_planner.safety import SafetyReport, ensure_safe
 from gcs_planner.scene import build_scene
 
-PLAN_SWEEP_STEPS = 9  # R values `plan` tries before picking; `pareto` sweeps finer
+PLAN_SWEEP_STEPS = 5  # R values `plan` tries before picking; `pareto` sweeps finer
+PLAN_WEIGHTS = (0.0, 1.0, 4.0, 16.0)  # weights on d `plan` tries (`pareto`: DEFAULT_WEIGHTS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,7 +49,7 @@ def plan_field(
     cache = PlanCache()
     if scene.unreachable.any():
         radii = default_radii(scene, mission.search_radius_m, PLAN_SWEEP_STEPS)
-        weights = DEFAULT_WEIGHTS if sweep_weight else (options.d_weight,)
+        weights = PLAN_WEIGHTS if sweep_weight else (options.d_weight,)
         cands = sweep(scene, grid, options, radii, weights, cache=cache)
         k = choose(cands, pick, max_coverage_loss)
         best = cands[k]

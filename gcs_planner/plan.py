@@ -9,6 +9,7 @@ Coverage Planner, alternating with the Route Planner until the route is stable.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import time
 from dataclasses import dataclass, field, replace
@@ -55,6 +56,15 @@ class PlanCache:
         self.legs = _new_leg_cache()
         self.fields = FieldCache()
         self.reachable: np.ndarray | None = None
+        self._routes: dict[bytes, Route] = {}
+
+    def route(self, dist: np.ndarray, finish: int, options: RouteOptions) -> Route:
+        """solve_route, memoised on the matrix: sweep candidates often arrive at the same points."""
+        key = hashlib.blake2b(dist.tobytes() + repr((finish, options)).encode(), digest_size=16).digest()
+        got = self._routes.get(key)
+        if got is None:
+            got = self._routes[key] = solve_route(dist, 0, finish, options)
+        return got
 
 
 def _new_leg_cache() -> object | None:
@@ -143,7 +153,7 @@ def plan_route(
     radius = scene.mission.search_radius_m if options.search_radius_m is None else options.search_radius_m
 
     base, finish, first = node_points(scene, scene.points)
-    sl_route = solve_route(euclidean(base), 0, finish, ropts)
+    sl_route = cache.route(euclidean(base), finish, ropts)
     sl_order = route_checkpoints(sl_route, first)
 
     unreachable = np.flatnonzero(scene.unreachable)
@@ -159,7 +169,7 @@ def plan_route(
             visit[i] = cands[int(i)].xy[int(np.argmin(cands[int(i)].d))]
 
     legs = _legs(scene, grid, visit, options.path_planner, cache)
-    route = solve_route(legs.dist, 0, finish, ropts)
+    route = cache.route(legs.dist, finish, ropts)
     rounds = 0
     for rounds in range(1, options.cp_rounds + 1):
         if not cands:
@@ -169,14 +179,18 @@ def plan_route(
         if not moved:
             break
         legs = _legs(scene, grid, visit, options.path_planner, cache)
-        route = solve_route(legs.dist, 0, finish, ropts)
+        route = cache.route(legs.dist, finish, ropts)
 
+    # The paper's sequence (straight-line TSP, then detours) is a second candidate order on the same
+    # matrix: the GA can stall above it on large obstacle-aware matrices, and the tool must never
+    # fly a longer route than the paper's method would.
+    paper_nodes = np.asarray(cache.route(euclidean(node_points(scene, visit)[0]), finish, ropts).order)
+    paper_matrix_len = float(legs.dist[paper_nodes[:-1], paper_nodes[1:]].sum())
     node_order = np.asarray(route.order)
+    if paper_matrix_len < route.length - 1e-9:
+        node_order = paper_nodes
     path, vertex, length = assemble(legs, node_order, first)
-    paper_len = None
-    if options.paper_mode:
-        sl_visit = solve_route(euclidean(node_points(scene, visit)[0]), 0, finish, ropts)
-        paper_len = assemble(legs, np.asarray(sl_visit.order), first)[2]
+    paper_len = assemble(legs, paper_nodes, first)[2] if options.paper_mode else None
     offset = np.hypot(*(visit - scene.points).T)
     relocated = np.zeros(n, dtype=bool)
     relocated[list(cands)] = True
@@ -187,7 +201,7 @@ def plan_route(
     return Plan(
         scene=scene,
         grid=grid,
-        order=route_checkpoints(route, first),
+        order=node_order[node_order >= first] - first,
         visit_xy=visit,
         relocated=relocated,
         widened=widened,

@@ -100,6 +100,7 @@ class FieldCache:
         got = self._fields.get(key)
         if got is not None and got[0] >= max_m:
             return got[1]
+        max_m = max(2.0 * max_m, 150.0)  # explore generously once: later asks from this source hit
         src = _nearest_free(grid, source_xy)
         offset = float(np.hypot(*(grid.centers(src[None])[0] - source_xy)))
         field = offset + distance_field(grid.blocked, src, max_cost=max_m / grid.cell_m) * grid.cell_m

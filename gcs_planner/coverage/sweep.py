@@ -47,11 +47,17 @@ _SHARED: dict[str, object] = {}
 
 def _evaluate(job: tuple[float, float]) -> tuple[float, float, float, float, float, Plan]:
     scene, grid, options = _SHARED["scene"], _SHARED["grid"], _SHARED["options"]
+    cache = _SHARED["cache"]
     radius, weight = job
-    plan = plan_route(
-        scene, grid, replace(options, search_radius_m=radius, d_weight=weight, paper_mode=False)
-    )  # type: ignore[arg-type]
+    opts = replace(options, search_radius_m=radius, d_weight=weight, paper_mode=False)  # type: ignore[arg-type]
+    plan = plan_route(scene, grid, opts, cache)  # type: ignore[arg-type]
     return radius, weight, plan.length_m, plan.mean_coverage_loss_pct, plan.worst_coverage_loss_pct, plan
+
+
+def _evaluate_remote(job: tuple[float, float]) -> tuple[float, float, float, float, float, Plan]:
+    """In a worker: the scene and grid stay behind (the parent has them), only the plan travels."""
+    res = _evaluate(job)
+    return (*res[:5], replace(res[5], scene=None, grid=None))  # type: ignore[arg-type]
 
 
 def sweep(
@@ -71,18 +77,23 @@ def sweep(
     _SHARED.clear()
     _SHARED.update(scene=scene, grid=grid, options=options, cache=cache or PlanCache())
     workers = workers if workers is not None else min(len(jobs), os.cpu_count() or 1)
-    results = []
-    if workers > 1 and len(jobs) >= 8 and "fork" in mp.get_all_start_methods():
+    # the first candidate runs here: the legs between fixed points it computes are then inherited
+    results = [_evaluate(jobs[0])]
+    if progress:
+        progress(1, len(jobs))
+    rest = jobs[1:]
+    if workers > 1 and len(rest) >= 8 and "fork" in mp.get_all_start_methods():
         with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
-            for k, res in enumerate(pool.map(_evaluate, jobs, chunksize=max(1, len(jobs) // (4 * workers)))):
-                results.append(res)
+            chunk = max(1, len(rest) // (4 * workers))
+            for k, res in enumerate(pool.map(_evaluate_remote, rest, chunksize=chunk)):
+                results.append((*res[:5], replace(res[5], scene=scene, grid=grid)))
                 if progress:
-                    progress(k + 1, len(jobs))
+                    progress(k + 2, len(jobs))
     else:
-        for k, job in enumerate(jobs):
+        for k, job in enumerate(rest):
             results.append(_evaluate(job))
             if progress:
-                progress(k + 1, len(jobs))
+                progress(k + 2, len(jobs))
     costs = np.array([[r[2], r[3]] for r in results]) if results else np.zeros((0, 2))
     front = non_dominated(costs) if len(costs) else np.zeros(0, dtype=bool)
     return [

@@ -140,6 +140,7 @@ class LegCache:
         self.prep: _Prep | None = None
         self.pairs: dict[tuple[bytes, bytes], tuple[bool, float, np.ndarray | None]] = {}
         self.conn: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self.lengths: dict[tuple[bytes, bytes], float] = {}  # smoothed leg lengths, by pair key
         self.hits = 0
         self.misses = 0
 
@@ -216,15 +217,21 @@ def compute_legs(
             fresh = _grid_legs(grid, prep, cache, pts, keys, iu[todo], ju[todo], search, workers)
             for k, res in zip(todo, fresh, strict=True):
                 entries[k] = res
+            lengths = cache.lengths if cache is not None else {}
             for k in obst:
                 i, j = int(iu[k]), int(ju[k])
                 _, raw_len, poly = entries[k]  # type: ignore[misc]
                 if poly is None:
                     continue
-                if keys[i] > keys[j]:
+                ka, kb = keys[i], keys[j]
+                key = (ka, kb) if ka <= kb else (kb, ka)
+                length = lengths.get(key)
+                if length is None:
+                    length = lengths[key] = polyline_length(poly)
+                if ka > kb:
                     poly = poly[::-1]
                 paths[(i, j)] = poly
-                dist[i, j] = dist[j, i] = polyline_length(poly)
+                dist[i, j] = dist[j, i] = length
                 raw_dist[i, j] = raw_dist[j, i] = raw_len
     if cache is not None:
         for k in mi:

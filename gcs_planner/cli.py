@@ -221,6 +221,53 @@ def _mission_options(
         raise OptionError(f"mission option: {exc}") from None
 
 
+MISSION_VALUES = (
+    "altitude_m",
+    "speed_m_s",
+    "cell_m",
+    "safety_margin_m",
+    "coverage_radius_m",
+    "search_radius_m",
+)
+
+
+def _plan_from_args(field: Path, args: dict[str, Any]):
+    """Plan a field from a command's planning options (its `locals()`): one path for plan, export, upload."""
+    from gcs_planner.pipeline import plan_field
+
+    options = _plan_options(
+        args["seed"],
+        args["time_limit_s"],
+        args["path_planner"],
+        args["d_weight"],
+        args["population"],
+        args["group_size"],
+        args["stall_generations"],
+    )
+    return plan_field(
+        field,
+        options,
+        fix=args["fix"],
+        pick=args["pick"],
+        max_coverage_loss=args["max_coverage_loss"],
+        sweep_weight=args["d_weight"] is None,
+        **{k: args[k] for k in MISSION_VALUES},
+    )
+
+
+def _mission_from_args(args: dict[str, Any], autopilot: str):
+    """MissionOptions from a command's mission-building options (its `locals()`)."""
+    return _mission_options(
+        args["hold_s"],
+        args["acceptance_radius_m"],
+        args["end"],
+        args["camera"],
+        args["gimbal_pitch_deg"],
+        args["fence"],
+        autopilot,
+    )
+
+
 def _echo_plan(field: Path, planned, items: int, end: str = "auto") -> None:
     p = planned.plan
     if end == "rtl" and not planned.route.finish_is_start:
@@ -277,28 +324,11 @@ def plan(
     from gcs_planner.mission import build_mission, write_plan
     from gcs_planner.mission.export import write_atomic
     from gcs_planner.mission.route_geojson import write_route_geojson
-    from gcs_planner.pipeline import plan_field
     from gcs_planner.plots import plot_route
     from gcs_planner.report import plan_summary
 
-    mopts = _mission_options(hold_s, acceptance_radius_m, end, camera, gimbal_pitch_deg, fence, autopilot)
-    options = _plan_options(
-        seed, time_limit_s, path_planner, d_weight, population, group_size, stall_generations
-    )
-    planned = plan_field(
-        field,
-        options,
-        fix=fix,
-        pick=pick,
-        max_coverage_loss=max_coverage_loss,
-        sweep_weight=d_weight is None,
-        altitude_m=altitude_m,
-        speed_m_s=speed_m_s,
-        cell_m=cell_m,
-        safety_margin_m=safety_margin_m,
-        coverage_radius_m=coverage_radius_m,
-        search_radius_m=search_radius_m,
-    )
+    mopts = _mission_from_args(locals(), autopilot)
+    planned = _plan_from_args(field, locals())
     mission = build_mission(planned.route, mopts, autopilot)  # type: ignore[arg-type]
     summary = plan_summary(planned.plan, planned.safety, waypoints=len(mission.items), extra=planned.choice)
     texts = {
@@ -349,7 +379,6 @@ def export(
     from gcs_planner.errors import OptionError
     from gcs_planner.mission import build_mission
     from gcs_planner.mission.export import EXPORT_FORMATS, export_mission
-    from gcs_planner.pipeline import plan_field
 
     if output.suffix.lower() not in EXPORT_FORMATS:
         raise OptionError(
@@ -358,24 +387,8 @@ def export(
         )
     if not output.parent.is_dir():
         raise OptionError(f"-o: directory {str(output.parent)!r} does not exist")
-    mopts = _mission_options(hold_s, acceptance_radius_m, end, camera, gimbal_pitch_deg, fence, autopilot)
-    options = _plan_options(
-        seed, time_limit_s, path_planner, d_weight, population, group_size, stall_generations
-    )
-    planned = plan_field(
-        field,
-        options,
-        fix=fix,
-        pick=pick,
-        max_coverage_loss=max_coverage_loss,
-        sweep_weight=d_weight is None,
-        altitude_m=altitude_m,
-        speed_m_s=speed_m_s,
-        cell_m=cell_m,
-        safety_margin_m=safety_margin_m,
-        coverage_radius_m=coverage_radius_m,
-        search_radius_m=search_radius_m,
-    )
+    mopts = _mission_from_args(locals(), autopilot)
+    planned = _plan_from_args(field, locals())
     export_mission(planned.route, output, mopts, autopilot)  # type: ignore[arg-type]
     _echo_plan(field, planned, len(build_mission(planned.route, mopts, autopilot).items), end)  # type: ignore[arg-type]
     typer.echo(f"wrote {output}")

@@ -274,28 +274,6 @@ def run_sitl_upload(
         write_atomic(job.out_dir / "sitl-events.log", events)
 
 
-def _plan(
-    source: Path,
-    plan_kw: dict[str, Any],
-    pick: str,
-    max_loss: float | None,
-    sweep: bool,
-    fix: bool,
-    overrides: dict[str, Any],
-) -> Any:
-    from gcs_planner.pipeline import plan_field
-
-    return plan_field(
-        source,
-        plan_kw["options"],
-        fix=fix,
-        pick=pick,
-        max_coverage_loss=max_loss,
-        sweep_weight=sweep,
-        **overrides,
-    )
-
-
 def register(app: typer.Typer) -> None:
     """Add `upload` and `sitl` to the gcs-plan app (cli.py calls this; the import here avoids a cycle)."""
     from gcs_planner.cli import (
@@ -321,8 +299,8 @@ def register(app: typer.Typer) -> None:
         StallOpt,
         TimeOpt,
         WeightOpt,
-        _mission_options,
-        _plan_options,
+        _mission_from_args,
+        _plan_from_args,
         reports_errors,
     )
 
@@ -403,24 +381,9 @@ def register(app: typer.Typer) -> None:
             echo=typer.echo,
         )
         if suffix in (".geojson", ".json"):
-            job.mission_options = _mission_options(
-                hold_s, acceptance_radius_m, end, camera, gimbal_pitch_deg, fence, autopilot or "px4"
-            )
-            options = _plan_options(
-                seed, time_limit_s, path_planner, d_weight, population, group_size, stall_generations
-            )
-            overrides = dict(
-                altitude_m=altitude_m,
-                speed_m_s=speed_m_s,
-                cell_m=cell_m,
-                safety_margin_m=safety_margin_m,
-                coverage_radius_m=coverage_radius_m,
-                search_radius_m=search_radius_m,
-            )
+            job.mission_options = _mission_from_args(locals(), autopilot or "px4")
             typer.echo(f"planning {source} ...")
-            planned = _plan(
-                source, {"options": options}, pick, max_coverage_loss, d_weight is None, fix, overrides
-            )
+            planned = _plan_from_args(source, locals())
             job.route = planned.route
             job.plan_summary = summarize(planned, len(planned.route.path))
             p = planned.plan

@@ -1,13 +1,15 @@
 """The one numba search behind A*, multi-target Dijkstra, distance fields and the leg searches.
 
 The occupancy grid is copied once into a flat uint8 array with a blocked border `PAD` cells wide,
-so a neighbour loop needs no bounds check: moves are a table of flat offsets, each with two side
-cells that must be free too (the cells the straight segment between the two centres crosses), so
-no step cuts a blocked corner. Two tables: 8-connected (1, sqrt 2) for the public grid searches,
-and 16-connected (adds the knight moves, sqrt 5) for the leg searches, whose grid metric is within
-2.7 % of Euclidean (8-connected: 8.2 %) so the grid path lies in (nearly) the right homotopy for
-smoothing. The heap is a preallocated binary heap of (float64 key, int32 cell); work arrays are
-stamped with a generation counter, so a search costs what it expands, not a memset of the grid.
+and every cell gets a bit mask of the moves it may take (uint16, bit k = move k): moves are a table
+of flat offsets, and by default move k is allowed when its target and its two side cells (the cells
+the straight segment between the two centres crosses) are free, so no step cuts a blocked corner.
+The leg searches add moves checked exactly against the obstacles (exact_moves.py). Two tables:
+8-connected (1, sqrt 2) for the public grid searches, and 16-connected (adds the knight moves,
+sqrt 5) for the leg searches, whose grid metric is within 2.7 % of Euclidean (8-connected: 8.2 %)
+so the grid path lies in (nearly) the right homotopy for smoothing. The heap is a preallocated
+binary heap of (float64 key, int32 cell); work arrays are stamped with a generation counter, so a
+search costs what it expands, not a memset of the grid.
 """
 
 from __future__ import annotations
@@ -24,7 +26,9 @@ PAD = 2  # border width: the knight moves reach two cells
 
 
 def moves(cols_p: int, connectivity: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(offset, side1, side2, step) int64/float64 tables for a padded row length `cols_p`."""
+    """(offset, side1, side2, step) int64/float64 tables for a padded row length `cols_p`.
+
+    The table is closed under reversal: move k + n/2 (mod n) is move k backwards (see `reverse`)."""
     table: list[tuple[int, int, tuple[int, int], tuple[int, int]]] = []
     for dr in (-1, 0, 1):
         for dc in (-1, 0, 1):
@@ -42,6 +46,7 @@ def moves(cols_p: int, connectivity: int) -> tuple[np.ndarray, np.ndarray, np.nd
                     table.append((dr, dc, *sides))
     elif connectivity != 8:
         raise ValueError("connectivity must be 8 or 16")
+    table.sort(key=lambda t: (t[0] < 0 or (t[0] == 0 and t[1] < 0), math.atan2(t[0], t[1]) % math.pi))
     off = np.array([dr * cols_p + dc for dr, dc, _, _ in table], dtype=np.int64)
     s1 = np.array([s[0] * cols_p + s[1] for _, _, s, _ in table], dtype=np.int64)
     s2 = np.array([s[0] * cols_p + s[1] for _, _, _, s in table], dtype=np.int64)
@@ -49,8 +54,14 @@ def moves(cols_p: int, connectivity: int) -> tuple[np.ndarray, np.ndarray, np.nd
     return off, s1, s2, step
 
 
+def reverse(n_moves: int, k: np.ndarray | int) -> np.ndarray | int:
+    """The index of move k taken backwards."""
+    return (k + n_moves // 2) % n_moves
+
+
 class PaddedGrid:
-    """The occupancy grid as a flat uint8 array with a blocked border, plus its move tables."""
+    """The occupancy grid as a flat uint8 array with a blocked border, its move tables and the
+    per-cell move masks (`mm`, bit k: move k allowed; the corner rule unless moves are added)."""
 
     def __init__(self, blocked: np.ndarray, connectivity: int = 8):
         rows, cols = blocked.shape
@@ -61,6 +72,7 @@ class PaddedGrid:
         self.flat = pad.ravel()
         self.connectivity = connectivity
         self.off, self.s1, self.s2, self.step = moves(self.cols_p, connectivity)
+        self.mm = corner_rule_masks(self.flat, self.off, self.s1, self.s2)
 
     def index(self, r: np.ndarray, c: np.ndarray) -> np.ndarray:
         """Flat padded index of unpadded (row, col)."""
@@ -119,10 +131,9 @@ def _h(mode, v, cols_p, hr, hc, delta):
 @njit(cache=True, nogil=True)
 def search(
     blk,
+    mm,
     cols_p,
     off,
-    s1,
-    s2,
     step,
     state,
     gmark,
@@ -149,7 +160,8 @@ def search(
     Target t is reached through any of its goal cells e (goal[e], goal_tgt[e] == t) at g + goal_cost[e];
     `goal` must be sorted. Without a heuristic (Dijkstra) t is final once the popped key plus its
     cheapest goal cost reaches its best value; with one (A*, single target) once the key reaches it.
-    Cells are flat indices of the padded grid `blk` (uint8, 1 = blocked, border blocked).
+    Cells are flat indices of the padded grid `blk` (uint8, 1 = blocked, border blocked); `mm` holds
+    each cell's allowed moves (bit k: to v + off[k]).
     The heap (hk, hv) must hold one entry per cell plus the sources. Returns (best, best_cell,
     expanded); `pred` then holds the search tree (-1 at sources).
     """
@@ -235,6 +247,7 @@ def search(
         state[v] = closed_s
         expanded += 1
         gv = g[v]
+        mv = np.int64(mm[v])
         if gmark[v] == gen32:
             lo, hi = 0, ng_goal
             while lo < hi:
@@ -254,8 +267,10 @@ def search(
                         thr = val - extra[t]
                 e += 1
         for k in range(nm):
+            if not (mv >> k) & 1:
+                continue
             w = v + off[k]
-            if blk[w] or state[w] == closed_s or blk[v + s1[k]] or blk[v + s2[k]]:
+            if state[w] == closed_s:
                 continue
             nd = gv + step[k]
             if state[w] != open_s or nd < g[w]:
@@ -362,10 +377,9 @@ def run(
     gen = ws.next_gen()
     best, best_cell, expanded = search(
         pg.flat,
+        pg.mm,
         np.int64(pg.cols_p),
         pg.off,
-        pg.s1,
-        pg.s2,
         pg.step,
         ws.state,
         ws.gmark,
@@ -403,7 +417,7 @@ def gauge16(dr: np.ndarray, dc: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def astar_many(
-    blk, cols_p, off, s1, s2, step, state, gmark, g, pred, hk, hv, gen0,
+    blk, mm, cols_p, off, step, state, gmark, g, pred, hk, hv, gen0,
     src, src_cost, goals, goal_cost, gstart, hr, hc, hdelta, hweight,
 ):  # fmt: skip
     """One H_16 A* per target t from the same sources: goal cells goals[gstart[t]:gstart[t+1]].
@@ -422,7 +436,7 @@ def astar_many(
         gl = goals[a:b]
         order = np.argsort(gl, kind="mergesort")
         best, cell, ex = search(
-            blk, cols_p, off, s1, s2, step, state, gmark, g, pred, hk, hv, gen0 + t,
+            blk, mm, cols_p, off, step, state, gmark, g, pred, hk, hv, gen0 + t,
             src, src_cost, gl[order], zero[np.zeros(b - a, dtype=np.int64)], goal_cost[a:b][order],
             1, 3, hr[t], hc[t], hdelta[t], hweight, np.inf,
         )  # fmt: skip
@@ -438,3 +452,56 @@ def astar_many(
     for t in range(nt):
         cells[cstart[t] : cstart[t + 1]] = parts[t]
     return cells, cstart, cost, expanded
+
+
+@njit(cache=True)
+def corner_rule_masks(blk, off, s1, s2):
+    """uint16 masks: move k from a free cell when its target and both side cells are free."""
+    n = blk.shape[0]
+    mm = np.zeros(n, dtype=np.uint16)
+    lo = -off.min()
+    hi = n - off.max()
+    for v in range(max(lo, 0), min(hi, n)):
+        if blk[v]:
+            continue
+        m = 0
+        for k in range(off.shape[0]):
+            if not (blk[v + off[k]] or blk[v + s1[k]] or blk[v + s2[k]]):
+                m |= 1 << k
+        mm[v] = m
+    return mm
+
+
+@njit(cache=True)
+def components(blk, mm, off):
+    """Component label per padded cell over the allowed moves (union-find; -1 where blocked)."""
+    n = blk.shape[0]
+    parent = np.arange(n, dtype=np.int64)
+    for v in range(n):
+        m = np.int64(mm[v])
+        if m == 0:
+            continue
+        for k in range(off.shape[0]):
+            if (m >> k) & 1:
+                a = v
+                while parent[a] != a:
+                    parent[a] = parent[parent[a]]
+                    a = parent[a]
+                b = v + off[k]
+                while parent[b] != b:
+                    parent[b] = parent[parent[b]]
+                    b = parent[b]
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+    out = np.full(n, -1, dtype=np.int64)
+    for v in range(n):
+        if blk[v]:
+            continue
+        a = v
+        while parent[a] != a:
+            a = parent[a]
+        out[v] = a
+    return out

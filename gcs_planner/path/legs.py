@@ -1,15 +1,16 @@
 """The distance matrix and leg polylines the route pipeline flies.
 
 Straight legs (all pairs checked at once, exactly) cost their Euclidean length. Every obstructed
-pair is searched once on the 16-connected grid (kernel.py), from the point farther from the grid
-centre: by default a weighted A* (the exact 16-connected free-space cost as heuristic, weight
-ASTAR_WEIGHT: the smoothing only needs the homotopy, and a 3 % weight expands 10-50x fewer cells
-on long legs than an exact A*), or with `search="dijkstra"` one exact multi-target Dijkstra per
-source. The searches of one source run in one numba call in a worker thread (nogil), followed by
-that source's smoothing (smoothing.py: grid string pulling, then tightening round the exact
-obstacle corners); all final segments are then verified exactly in one vectorised check.
-`dist` holds the smoothed lengths, closed under concatenation (a leg through another point is used
-when shorter, e.g. to leave a pocket the grid cannot enter).
+pair is searched once on the 16-connected grid (kernel.py; near obstacles the moves are checked
+exactly, exact_moves.py, so gaps narrower than the conservative raster allows stay open), from the
+point farther from the grid centre: by default a weighted A* (the exact 16-connected free-space
+cost as heuristic, weight ASTAR_WEIGHT: the smoothing only needs the homotopy, and a 3 % weight
+expands 10-50x fewer cells on long legs than an exact A*), or with `search="dijkstra"` one exact
+multi-target Dijkstra per source. The searches of one source run in one numba call in a worker
+thread (nogil), followed by that source's smoothing (smoothing.py: grid string pulling, then
+tightening round the exact obstacle corners); all final segments are then verified exactly in one
+vectorised check. `dist` holds the smoothed lengths, closed under concatenation (a leg through
+another point is used when shorter, e.g. to leave a pocket the grid cannot enter).
 
 A `LegCache` keeps per-pair results (keyed by the two points' exact coordinates) and per-point grid
 connections, so a re-plan that moves a few points only searches and smooths the pairs involving
@@ -28,13 +29,13 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy.ndimage import label
 from scipy.sparse.csgraph import shortest_path
 
 from gcs_planner.errors import PlanningError, SafetyError
 from gcs_planner.grid import Grid
 from gcs_planner.path import kernel
 from gcs_planner.path.clearance import Clearance
+from gcs_planner.path.exact_moves import refine
 from gcs_planner.path.kernel import H_NONE, PAD, PaddedGrid, Workspace, gauge16
 from gcs_planner.path.smoothing import CornerIndex, bad_legs, polyline_length, smooth_cells
 from gcs_planner.path.visibility import VisibilityGraph, build_graph, corners, shortest_paths
@@ -86,13 +87,17 @@ class Legs:
 
 
 class _Prep:
-    """What every call on one scene and grid shares: exact checks, padded grid, labels, corners."""
+    """What every call on one scene and grid shares: exact checks, the padded grid with its exact
+    moves near obstacles (exact_moves.py), component labels over those moves, corners."""
 
     def __init__(self, scene: Scene, grid: Grid):
         self.clear = Clearance.from_scene(scene)
         self.pg = PaddedGrid(grid.blocked, CONNECTIVITY)
-        lab, _ = label(~grid.blocked)  # 4-connectivity: every move needs 4-connected side cells
-        self.labels = lab.ravel()
+        refine(self.pg, grid, self.clear)
+        rows, cols = grid.shape
+        padded = self.pg.flat.reshape(rows + 2 * PAD, -1)
+        self.usable = padded[PAD : PAD + rows, PAD : PAD + cols] == 0  # free or band cells
+        self.labels = kernel.components(self.pg.flat, self.pg.mm, self.pg.off)
         c = corners(scene.inflated, scene.boundary, self.clear)
         x0, y0 = grid.x0, grid.y0
         rows, cols = grid.shape
@@ -295,14 +300,17 @@ def _visibility_legs(
     return out
 
 
-def connect(grid: Grid, clear: Clearance, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Free cells a point can fly to straight: (flat row * cols + col cells, cost in cells)."""
+def connect(
+    grid: Grid, clear: Clearance, xy: np.ndarray, usable: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Usable cells (default: free) a point can fly to straight: (flat row * cols + col, cost in cells)."""
+    usable = ~grid.blocked if usable is None else usable
     rows, cols = grid.shape
     r0, c0 = grid.cells(xy)[0]
     for w in (2, CONNECT_CELLS):
         rr, cc = np.mgrid[max(0, r0 - w) : min(rows, r0 + w + 1), max(0, c0 - w) : min(cols, c0 + w + 1)]
         rr, cc = rr.ravel(), cc.ravel()
-        free = ~grid.blocked[rr, cc]
+        free = usable[rr, cc]
         rr, cc = rr[free], cc[free]
         if len(rr) == 0:
             continue
@@ -341,9 +349,10 @@ def _grid_legs(
     for k in np.unique(np.concatenate([oi, oj])).tolist():
         got = conn_cache.get(keys[k])
         if got is None:
-            c, cost = connect(grid, prep.clear, pts[k])
-            lab = np.unique(prep.labels[c]) if len(c) else np.zeros(0, dtype=np.int64)
-            got = (pg.index(c // cols, c % cols), cost, lab)
+            c, cost = connect(grid, prep.clear, pts[k], prep.usable)
+            idx = pg.index(c // cols, c % cols)
+            lab = np.unique(prep.labels[idx]) if len(c) else np.zeros(0, dtype=np.int64)
+            got = (idx, cost, lab)
             conn_cache[keys[k]] = got  # type: ignore[assignment]
         conn[k] = got  # type: ignore[assignment]
     far = np.hypot(*(pts - prep.centre).T)
@@ -383,7 +392,7 @@ def _grid_legs(
                     w.gen = 2**30
                 gens = [w.next_gen() for _ in tgts]
                 cells, cstart, _cost, _ex = kernel.astar_many(
-                    pg.flat, np.int64(pg.cols_p), pg.off, pg.s1, pg.s2, pg.step,
+                    pg.flat, pg.mm, np.int64(pg.cols_p), pg.off, pg.step,
                     w.state, w.gmark, w.g, w.pred, w.heap_k, w.heap_v, np.int64(gens[0]),
                     np.ascontiguousarray(si, dtype=np.int64), np.ascontiguousarray(sc, dtype=np.float64),
                     np.ascontiguousarray(gi, dtype=np.int64), np.ascontiguousarray(gc, dtype=np.float64),

@@ -7,17 +7,18 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from gcs_planner.coverage.sweep import choose, default_radii, sweep
+from gcs_planner.coverage.screen import screen
+from gcs_planner.coverage.sweep import Candidate, choose, default_radii, sweep
 from gcs_planner.field import Field, load_field
 from gcs_planner.georoute import GeoRoute
 from gcs_planner.georoute_from_plan import to_georoute
-from gcs_planner.grid import build_grid
+from gcs_planner.grid import Grid, build_grid
 from gcs_planner.plan import Plan, PlanCache, PlanOptions, plan_route
 from gcs_planner.safety import SafetyReport, ensure_safe
-from gcs_planner.scene import build_scene
+from gcs_planner.scene import Scene, build_scene
 
-PLAN_SWEEP_STEPS = 5  # R values `plan` tries before picking; `pareto` sweeps finer
-PLAN_WEIGHTS = (0.0, 1.0, 4.0, 16.0)  # weights on d `plan` tries (`pareto`: DEFAULT_WEIGHTS)
+PLAN_SWEEP_STEPS = 5  # R values `plan` screens before picking; `pareto` sweeps finer
+PLAN_WEIGHTS = (0.0, 1.0, 4.0, 16.0)  # weights on d `plan` screens (`pareto`: DEFAULT_WEIGHTS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,26 +46,55 @@ def plan_field(
     mission = fld.mission.overridden(**overrides)
     scene = build_scene(fld, mission)
     grid = build_grid(scene)
-    choice: dict[str, Any] = {}
     cache = PlanCache()
-    if scene.unreachable.any():
-        radii = default_radii(scene, mission.search_radius_m, PLAN_SWEEP_STEPS)
-        weights = PLAN_WEIGHTS if sweep_weight else (options.d_weight,)
-        cands = sweep(scene, grid, options, radii, weights, cache=cache)
-        k = choose(cands, pick, max_coverage_loss)
-        best = cands[k]
-        options = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)
-        choice = {
-            "pick": pick,
-            "max_coverage_loss_pct": max_coverage_loss,
-            "search_radius_m": best.radius_m,
-            "d_weight": best.d_weight,
-            "candidates": len(cands),
-            "non_dominated": sum(not c.dominated for c in cands),
-        }
-    plan = plan_route(scene, grid, options, cache)
+    plan, choice = _plan_with_pick(scene, grid, options, cache, pick, max_coverage_loss, sweep_weight)
     route = to_georoute(plan)
     safety = ensure_safe(route, fld, mission.safety_margin_m)
     return Planned(
         field=fld, plan=plan, route=route, safety=safety, choice=choice, elapsed_s=time.perf_counter() - t0
     )
+
+
+def _plan_with_pick(
+    scene: Scene,
+    grid: Grid,
+    options: PlanOptions,
+    cache: PlanCache,
+    pick: str,
+    max_coverage_loss: float | None,
+    sweep_weight: bool,
+) -> tuple[Plan, dict[str, Any]]:
+    """The plan to fly and how it was picked: screen (R, w) on a first plan's order (screen.py),
+    pick, plan the pick in full. Where the full plan breaks --max-coverage-loss (it may relocate
+    differently on its own order), or the grid planner is not in use, every candidate is planned
+    in full instead (sweep.py)."""
+    plan = plan_route(scene, grid, options, cache)
+    if not scene.unreachable.any():
+        return plan, {}
+    radii = default_radii(scene, scene.mission.search_radius_m, PLAN_SWEEP_STEPS)
+    weights = PLAN_WEIGHTS if sweep_weight else (options.d_weight,)
+    if options.path_planner == "grid" and cache.legs is not None:
+        cands = screen(scene, grid, plan, options, radii, weights, cache)
+        best = cands[choose(cands, pick, max_coverage_loss)]
+        if (best.radius_m, best.d_weight) != (plan.search_radius_m, plan.d_weight):
+            opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)
+            plan = plan_route(scene, grid, opts, cache)
+        if max_coverage_loss is None or plan.mean_coverage_loss_pct <= max_coverage_loss + 1e-9:
+            return plan, _choice(pick, max_coverage_loss, best, cands, "screened")
+    cands = sweep(scene, grid, options, radii, weights, cache=cache)
+    best = cands[choose(cands, pick, max_coverage_loss)]
+    opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)
+    plan = plan_route(scene, grid, opts, cache)  # with the paper-mode length the sweep skips
+    return plan, _choice(pick, max_coverage_loss, best, cands, "full")
+
+
+def _choice(pick: str, max_loss: float | None, best: Candidate, cands: list[Candidate], how: str) -> dict:
+    return {
+        "pick": pick,
+        "max_coverage_loss_pct": max_loss,
+        "search_radius_m": best.radius_m,
+        "d_weight": best.d_weight,
+        "candidates": len(cands),
+        "non_dominated": sum(not c.dominated for c in cands),
+        "front": how,  # screened: candidates priced on one visiting order; full: each planned in full
+    }

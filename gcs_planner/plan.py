@@ -58,12 +58,17 @@ class PlanCache:
         self.reachable: np.ndarray | None = None
         self._routes: dict[bytes, Route] = {}
 
-    def route(self, dist: np.ndarray, finish: int, options: RouteOptions) -> Route:
+    def route(
+        self, dist: np.ndarray, finish: int, options: RouteOptions, initial: np.ndarray | None = None
+    ) -> Route:
         """solve_route, memoised on the matrix: sweep candidates often arrive at the same points."""
-        key = hashlib.blake2b(dist.tobytes() + repr((finish, options)).encode(), digest_size=16).digest()
+        seed = b"" if initial is None else np.asarray(initial, dtype=np.int64).tobytes()
+        key = hashlib.blake2b(
+            dist.tobytes() + repr((finish, options)).encode() + seed, digest_size=16
+        ).digest()
         got = self._routes.get(key)
         if got is None:
-            got = self._routes[key] = solve_route(dist, 0, finish, options)
+            got = self._routes[key] = solve_route(dist, 0, finish, options, initial)
         return got
 
 
@@ -156,17 +161,8 @@ def plan_route(
     sl_route = cache.route(euclidean(base), finish, ropts)
     sl_order = route_checkpoints(sl_route, first)
 
-    unreachable = np.flatnonzero(scene.unreachable)
-    visit = scene.points.copy()
-    cands: dict[int, Candidates] = {}
-    if len(unreachable):
-        if cache.reachable is None:
-            cache.reachable = reachable_mask(grid, scene.start)
-        reachable = cache.reachable
-        for i in unreachable:
-            limit = max(radius, 2.0 * float(scene.radii[i]))
-            cands[int(i)] = candidates(grid, reachable, scene.points[i], radius, limit, scene.names[i])
-            visit[i] = cands[int(i)].xy[int(np.argmin(cands[int(i)].d))]
+    cands = relocation_candidates(scene, grid, radius, cache)
+    visit = nearest_visits(scene, cands)
 
     legs = _legs(scene, grid, visit, options.path_planner, cache)
     route = cache.route(legs.dist, finish, ropts)
@@ -175,20 +171,24 @@ def plan_route(
         if not cands:
             rounds = 0
             break
-        moved = _relocate(scene, grid, route, first, visit, cands, options.d_weight, cache.fields)
+        moved = relocate_pass(
+            scene, grid, np.asarray(route.order), first, visit, cands, options.d_weight, cache.fields
+        )
         if not moved:
             break
         legs = _legs(scene, grid, visit, options.path_planner, cache)
         route = cache.route(legs.dist, finish, ropts)
 
-    # The paper's sequence (straight-line TSP, then detours) is a second candidate order on the same
-    # matrix: the GA can stall above it on large obstacle-aware matrices, and the tool must never
-    # fly a longer route than the paper's method would.
+    # The paper's sequence (straight-line TSP, then detours) on the same matrix: the GA can stall
+    # above it on large obstacle-aware matrices (the estate field), so it is then run again with that
+    # order in its population; the tool never flies a longer route than the paper's method would.
     paper_nodes = np.asarray(cache.route(euclidean(node_points(scene, visit)[0]), finish, ropts).order)
     paper_matrix_len = float(legs.dist[paper_nodes[:-1], paper_nodes[1:]].sum())
+    if paper_matrix_len < route.length - 1e-9:
+        route = cache.route(legs.dist, finish, ropts, initial=paper_nodes)
     node_order = np.asarray(route.order)
     if paper_matrix_len < route.length - 1e-9:
-        node_order = paper_nodes
+        node_order = paper_nodes  # a guard: the seeded GA never returns worse than its seed
     path, vertex, length = assemble(legs, node_order, first)
     paper_len = assemble(legs, paper_nodes, first)[2] if options.paper_mode else None
     offset = np.hypot(*(visit - scene.points).T)
@@ -237,18 +237,37 @@ def _legs(scene: Scene, grid: Grid, visit: np.ndarray, planner: PathPlanner, cac
         ) from None
 
 
-def _relocate(
+def relocation_candidates(scene: Scene, grid: Grid, radius: float, cache: PlanCache) -> dict[int, Candidates]:
+    """Candidate substitutes for every unreachable checkpoint (widened where none lies within R)."""
+    out: dict[int, Candidates] = {}
+    unreachable = np.flatnonzero(scene.unreachable)
+    if len(unreachable) and cache.reachable is None:
+        cache.reachable = reachable_mask(grid, scene.start)
+    for i in unreachable:
+        limit = max(radius, 2.0 * float(scene.radii[i]))
+        out[int(i)] = candidates(grid, cache.reachable, scene.points[i], radius, limit, scene.names[i])
+    return out
+
+
+def nearest_visits(scene: Scene, cands: dict[int, Candidates]) -> np.ndarray:
+    """The first CP guess: each relocated checkpoint at its nearest candidate."""
+    visit = scene.points.copy()
+    for i, c in cands.items():
+        visit[i] = c.xy[int(np.argmin(c.d))]
+    return visit
+
+
+def relocate_pass(
     scene: Scene,
     grid: Grid,
-    route: Route,
+    nodes: np.ndarray,
     first: int,
     visit: np.ndarray,
     cands: dict[int, Candidates],
     d_weight: float,
     fields: FieldCache,
 ) -> bool:
-    """One CP pass: re-choose each relocated point for its current route neighbours (Eq. 3.4)."""
-    nodes = np.asarray(route.order)
+    """One CP pass along the node order: re-choose each relocated point for its neighbours (Eq. 3.4)."""
     points, _f, _ = node_points(scene, visit)
     moved = False
     for pos in range(1, len(nodes) - 1):

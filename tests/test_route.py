@@ -240,3 +240,40 @@ def test_eil51_within_one_percent() -> None:
     assert optimum == 426
     for seed in range(3):
         assert solve_route(d, 0, 0, RouteOptions(seed=seed)).length <= 1.01 * optimum
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(12, 60), st.integers(0, 10_000), st.booleans(), st.booleans())
+def test_seeded_route_is_never_longer_than_its_seed(n: int, seed: int, open_path: bool, metric: bool) -> None:
+    """An order found elsewhere joins the population: the result is valid and no longer than it."""
+    d = euclid(n, seed) if metric else non_metric(n, seed)
+    finish = n - 1 if open_path else 0
+    rng = np.random.default_rng(seed)
+    middle = rng.permutation([i for i in range(n) if i not in (0, finish)])
+    initial = np.array([0, *middle, finish])
+    initial_len = float(d[initial[:-1], initial[1:]].sum())
+    opts = RouteOptions(seed=seed, stall_generations=5, population=10, restarts=0, exact_max_middle=0)
+    r = solve_route(d, 0, finish, opts, initial=initial)
+    check_route(r, d, 0, finish)
+    assert r.length <= initial_len + 1e-9
+
+
+def test_a_good_seed_is_kept() -> None:
+    """Seeded with the optimum (brute force), a short GA returns it."""
+    d = non_metric(9, 4)
+    best = brute(d, 0, 8)
+    middle = [i for i in range(1, 8)]
+    orders = [np.array([0, *p, 8]) for p in itertools.permutations(middle)]
+    lens = [float(d[o[:-1], o[1:]].sum()) for o in orders]
+    opt = orders[int(np.argmin(lens))]
+    r = solve_route(d, 0, 8, RouteOptions(exact_max_middle=0, stall_generations=1, population=5), initial=opt)
+    assert r.length == pytest.approx(best)
+
+
+@pytest.mark.parametrize(
+    ("initial", "words"),
+    [([0, 1, 2, 3], "over all"), ([1, 0, 2, 3, 4, 1], "run from"), ([0, 1, 1, 3, 4, 0], "exactly once")],
+)
+def test_bad_seed_is_refused(initial: list[int], words: str) -> None:
+    with pytest.raises(ValueError, match=words):
+        solve_route(euclid(5, 1), 0, 0, GA_ONLY, initial=np.array(initial))

@@ -20,6 +20,7 @@ from scipy import ndimage
 from gcs_planner.errors import PlanningError
 from gcs_planner.grid import Grid
 from gcs_planner.path.dijkstra import distance_field
+from gcs_planner.path.kernel import PaddedGrid, Workspace
 
 WIDEN_FACTOR = 1.5
 
@@ -93,6 +94,9 @@ class FieldCache:
     def __init__(self, max_fields: int = 64) -> None:
         self._fields: dict[bytes, tuple[float, np.ndarray]] = {}
         self._max = max_fields  # a field is a full grid of float64: bound the memory
+        self._grid: Grid | None = None  # the grid the padded copy and the workspace belong to
+        self._pg: PaddedGrid | None = None
+        self._ws: Workspace | None = None
 
     def get(self, grid: Grid, source_xy: np.ndarray, max_m: float) -> np.ndarray:
         """Metres from the point to every cell (grid cost; inf beyond `max_m` or unreachable)."""
@@ -103,7 +107,12 @@ class FieldCache:
         max_m = max(2.0 * max_m, 150.0)  # explore generously once: later asks from this source hit
         src = _nearest_free(grid, source_xy)
         offset = float(np.hypot(*(grid.centers(src[None])[0] - source_xy)))
-        field = offset + distance_field(grid.blocked, src, max_cost=max_m / grid.cell_m) * grid.cell_m
+        if self._grid is not grid:
+            self._fields.clear()
+            self._grid, self._pg = grid, PaddedGrid(grid.blocked, 8)
+            self._ws = Workspace(len(self._pg.flat))
+        cost = distance_field(grid.blocked, src, max_cost=max_m / grid.cell_m, ws=self._ws, pg=self._pg)
+        field = offset + cost * grid.cell_m
         if len(self._fields) >= self._max:
             self._fields.pop(next(iter(self._fields)))
         self._fields[key] = (max_m, field)

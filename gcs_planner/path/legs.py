@@ -272,6 +272,64 @@ def compute_legs(
     return Legs(points=pts, dist=closed, straight=straight, grid_dist=raw_dist, _paths=paths, _via=via)
 
 
+def pair_lengths(scene: Scene, grid: Grid, a: np.ndarray, b: np.ndarray, cache: LegCache) -> np.ndarray:
+    """Grid-planner leg lengths a[k] -> b[k] (inf where unreachable) without the all-pairs matrix.
+
+    For the few legs a relocation changes on a fixed visiting order (the `plan` screening). The
+    same per-pair results as `compute_legs` (shared through `cache`), but not closed under
+    concatenation, so never shorter than its `dist` for the pair.
+    """
+    prep = cache.bind(scene, grid, "grid")
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+    pts, inv = np.unique(np.vstack([a, b]), axis=0, return_inverse=True)
+    inv = inv.ravel()
+    ia, ib = inv[: len(a)], inv[len(a) :]
+    keys = [p.tobytes() for p in pts]
+    out = np.full(len(a), np.inf)
+    free = prep.clear.points_free(pts) if len(pts) else np.zeros(0, dtype=bool)
+    todo: dict[tuple[bytes, bytes], tuple[int, int]] = {}
+    for k, (i, j) in enumerate(zip(ia.tolist(), ib.tolist(), strict=True)):
+        if i == j:
+            out[k] = 0.0
+            continue
+        key = (keys[i], keys[j]) if keys[i] <= keys[j] else (keys[j], keys[i])
+        if key not in cache.pairs and free[i] and free[j]:
+            todo[key] = (i, j)
+    if todo:
+        pi = np.array([p[0] for p in todo.values()])
+        pj = np.array([p[1] for p in todo.values()])
+        straight = prep.clear.segments_clear(pts[pi], pts[pj])
+        for key, s, i, j in zip(todo, straight, pi, pj, strict=True):
+            if s:
+                cache.pairs[key] = (True, float(np.hypot(*(pts[i] - pts[j]))), None)
+        rest = [(i, j) for (i, j), s in zip(todo.values(), straight, strict=True) if not s]
+        if rest:
+            ri = np.array([p[0] for p in rest])
+            rj = np.array([p[1] for p in rest])
+            found = _grid_legs(grid, prep, cache, pts, keys, ri, rj, "astar", None)
+            for i, j, res in zip(ri.tolist(), rj.tolist(), found, strict=True):
+                key = (keys[i], keys[j]) if keys[i] <= keys[j] else (keys[j], keys[i])
+                cache.pairs[key] = res
+        cache.misses += len(todo)
+    for k, (i, j) in enumerate(zip(ia.tolist(), ib.tolist(), strict=True)):
+        if i == j:
+            continue
+        key = (keys[i], keys[j]) if keys[i] <= keys[j] else (keys[j], keys[i])
+        got = cache.pairs.get(key)
+        if got is None:
+            continue  # an end inside an obstacle
+        straight, length, poly = got
+        if straight:
+            out[k] = length
+        elif poly is not None:
+            length = cache.lengths.get(key)
+            if length is None:
+                length = cache.lengths[key] = polyline_length(poly)
+            out[k] = length
+    return out
+
+
 def _raise(idx: list[int], why: str) -> None:
     exc = PlanningError(f"unreachable point(s) {', '.join(map(str, idx))}: {why}")
     exc.unreachable = list(idx)  # type: ignore[attr-defined]

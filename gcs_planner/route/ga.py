@@ -80,7 +80,7 @@ def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
     """The one compiled entry point (fewer entries, shorter cold start).
 
     ints = [start, finish or -1, lo, hi, group, window, n_ops, use_ls, or_opt, seed, max_gens,
-    stall_limit, nn_init, regroup_every, restart_every, restart_kicks]; reals = [crossover rate, eps,
+    stall_limit, nn_init, regroup_every, restart_every, restart_kicks, seeded]; reals = [crossover rate, eps,
     nn noise]; state = [generation, stall, best member, started] and `order` (the grouping) persist
     between calls, so splitting a run into chunks never changes its result.
     """
@@ -98,7 +98,9 @@ def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
         np.random.seed(ints[9])
         all_nodes = np.arange(n)
         for p in range(n_pop):
-            if ints[12] != 0:
+            if ints[16] != 0 and p == n_pop - 1:
+                pass  # the caller's tour, already in place
+            elif ints[12] != 0:
                 _nn_tour(dist, start, finish, 0.0 if p == 0 else noise, pop[p], pos[p], in_queue)
             if use_ls:
                 local_search(pop[p], pos[p], dist, neigh, all_nodes, n, queue, in_queue, eps, or_opt)
@@ -199,12 +201,29 @@ def trivial_route(dist: np.ndarray, start: int, finish: int) -> np.ndarray | Non
 DEFAULT_OPTIONS = RouteOptions()
 
 
-def solve_route(dist: np.ndarray, start: int, finish: int, options: RouteOptions = DEFAULT_OPTIONS) -> Route:
-    """Shortest start..finish order visiting every other index once (closed tour when start == finish)."""
-    return solve_with(dist, start, finish, options, paper=False)
+def solve_route(
+    dist: np.ndarray,
+    start: int,
+    finish: int,
+    options: RouteOptions = DEFAULT_OPTIONS,
+    initial: np.ndarray | None = None,
+) -> Route:
+    """Shortest start..finish order visiting every other index once (closed tour when start == finish).
+
+    `initial`, an order found some other way (start..finish), joins the first population, so the
+    result is never longer than it.
+    """
+    return solve_with(dist, start, finish, options, paper=False, initial=initial)
 
 
-def solve_with(dist: np.ndarray, start: int, finish: int, options: RouteOptions, paper: bool) -> Route:
+def solve_with(
+    dist: np.ndarray,
+    start: int,
+    finish: int,
+    options: RouteOptions,
+    paper: bool,
+    initial: np.ndarray | None = None,
+) -> Route:
     """Shared driver: `paper` starts from random chromosomes with only the paper's three mutations."""
     d, start, finish = checked_matrix(dist, start, finish)
     n = d.shape[0]
@@ -214,7 +233,8 @@ def solve_with(dist: np.ndarray, start: int, finish: int, options: RouteOptions,
     n_middle = n - (1 if start == finish else 2)
     if n_middle <= options.exact_max_middle:
         return _as_route(d, brute_force(d, start, finish), 0, "exact")
-    tour, generations, stopped_by = _run_ga(d, start, finish, options, paper)
+    seed_tour = None if initial is None or paper else _seed_tour(initial, n, start, finish)
+    tour, generations, stopped_by = _run_ga(d, start, finish, options, paper, seed_tour)
     order = np.concatenate((tour, [start])) if start == finish else tour
     if order[0] != start or order[-1] != finish or np.unique(order[:n]).size != n:
         raise AssertionError(f"route planner bug: invalid order {order.tolist()}")
@@ -233,8 +253,25 @@ def _random_population(pop: np.ndarray, pos: np.ndarray, start: int, finish: int
         pos[p, pop[p]] = np.arange(n)
 
 
+def _seed_tour(initial: np.ndarray, n: int, start: int, finish: int) -> np.ndarray:
+    """A start..finish order as a GA chromosome (a closed tour drops its repeated start)."""
+    order = np.asarray(initial, dtype=np.int64).ravel()
+    if start == finish and len(order) == n + 1 and order[-1] == start:
+        order = order[:-1]
+    if len(order) != n or order[0] != start or (start != finish and order[-1] != finish):
+        raise ValueError(f"initial order must run from {start} to {finish} over all {n} indices")
+    if not np.array_equal(np.sort(order), np.arange(n)):
+        raise ValueError("initial order must visit every index exactly once")
+    return order
+
+
 def _run_ga(
-    dist: np.ndarray, start: int, finish: int, options: RouteOptions, paper: bool
+    dist: np.ndarray,
+    start: int,
+    finish: int,
+    options: RouteOptions,
+    paper: bool,
+    seed_tour: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int, str]:
     t0 = time.perf_counter()
     n = dist.shape[0]
@@ -253,10 +290,13 @@ def _run_ga(
     lens = np.empty(options.population, dtype=np.float64)
     if paper:
         _random_population(pop, pos, start, finish, options.seed)
+    if seed_tour is not None:
+        pop[-1] = seed_tour
+        pos[-1, seed_tour] = np.arange(n)
     ints = np.array(
         [start, -1 if closed else finish, lo, hi, options.group_size, options.mutation_window, n_ops, use_ls,
          options.or_opt, options.seed, 0, stall_limit, not paper, options.regroup_every, restart_every,
-         restart_kicks],
+         restart_kicks, seed_tour is not None],
         dtype=np.int64,
     )  # fmt: skip
     reals = np.array([options.crossover_rate, eps, NN_NOISE], dtype=np.float64)

@@ -80,8 +80,11 @@ def validate(
     coverage_radius_m: CovOpt = None,
     search_radius_m: SearchOpt = None,
 ) -> None:
-    """Check a field and print a summary; exit 2 with one line per problem if it is bad."""
+    """Check a field (format, geometry, every checkpoint reachable) and print a summary; exit 2 with
+    one line per problem if it is bad."""
+    from gcs_planner.errors import FieldError
     from gcs_planner.grid import build_grid
+    from gcs_planner.reachability import reachability_problems
     from gcs_planner.summary import field_summary
 
     _fld, scene = _load(
@@ -95,6 +98,9 @@ def validate(
         search_radius_m=search_radius_m,
     )
     grid = build_grid(scene)
+    problems = reachability_problems(scene, grid)
+    if problems:
+        raise FieldError(problems)
     typer.echo(field_summary(field, scene, grid))
 
 

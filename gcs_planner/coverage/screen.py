@@ -15,8 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from gcs_planner.coverage.lens import coverage_loss_pct
-from gcs_planner.coverage.pareto import non_dominated
-from gcs_planner.coverage.sweep import Candidate
+from gcs_planner.coverage.sweep import Candidate, with_front
 from gcs_planner.grid import Grid
 from gcs_planner.path.legs import pair_lengths
 from gcs_planner.plan import (
@@ -65,18 +64,5 @@ def screen(
             legs = pair_lengths(scene, grid, points[nodes[:-1]], points[nodes[1:]], cache.legs)  # type: ignore[arg-type]
             offset = np.hypot(*(visit - scene.points).T)
             loss = np.where(relocated, coverage_loss_pct(scene.radii, offset), 0.0)
-            rows.append((float(r), float(w), float(legs.sum()), float(loss.mean()), float(loss.max())))
-    costs = np.array([[row[2], row[3]] for row in rows]) if rows else np.zeros((0, 2))
-    front = non_dominated(costs) if len(costs) else np.zeros(0, dtype=bool)
-    return [
-        Candidate(
-            radius_m=row[0],
-            d_weight=row[1],
-            path_length_m=row[2],
-            coverage_loss_pct=row[3],
-            worst_coverage_loss_pct=row[4],
-            dominated=not bool(f),
-            plan=None,
-        )
-        for row, f in zip(rows, front, strict=True)
-    ]
+            rows.append((float(r), float(w), float(legs.sum()), float(loss.mean()), float(loss.max()), None))
+    return with_front(rows)

@@ -94,7 +94,13 @@ def sweep(
             results.append(_evaluate(job))
             if progress:
                 progress(k + 2, len(jobs))
-    costs = np.array([[r[2], r[3]] for r in results]) if results else np.zeros((0, 2))
+    return with_front(results)
+
+
+def with_front(rows: list[tuple]) -> list[Candidate]:
+    """Candidates from (R, w, length, mean CL, worst CL, plan) rows, the non-dominated marked; only
+    their plans are kept."""
+    costs = np.array([[r[2], r[3]] for r in rows]) if rows else np.zeros((0, 2))
     front = non_dominated(costs) if len(costs) else np.zeros(0, dtype=bool)
     return [
         Candidate(
@@ -106,7 +112,7 @@ def sweep(
             dominated=not bool(f),
             plan=r[5] if f else None,
         )
-        for r, f in zip(results, front, strict=True)
+        for r, f in zip(rows, front, strict=True)
     ]
 
 

@@ -122,7 +122,7 @@ class _Prep:
 _last: list = [None, None, None]  # weakrefs to the last scene and grid, and their _Prep
 
 
-def _prep_for(scene: Scene, grid: Grid) -> _Prep:
+def prepared(scene: Scene, grid: Grid) -> _Prep:
     s, g, p = _last
     if s is not None and s() is scene and g() is grid:
         return p
@@ -152,7 +152,7 @@ class LegCache:
     def bind(self, scene: Scene, grid: Grid, planner: str) -> _Prep:
         if self._scene is None:
             self._scene, self._grid, self._planner = scene, grid, planner
-            self.prep = _prep_for(scene, grid)
+            self.prep = prepared(scene, grid)
         assert self._scene is scene and self._grid is grid and self._planner == planner, (
             "a LegCache serves one scene, grid and planner"
         )
@@ -180,7 +180,7 @@ def compute_legs(
     """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     m = len(pts)
-    prep = cache.bind(scene, grid, planner) if cache is not None else _prep_for(scene, grid)
+    prep = cache.bind(scene, grid, planner) if cache is not None else prepared(scene, grid)
     pairs_cache = cache.pairs if cache is not None else {}
     clear = prep.clear
     bad = np.flatnonzero(~clear.points_free(pts)).tolist() if m else []

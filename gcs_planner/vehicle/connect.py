@@ -246,11 +246,12 @@ class Readiness:
         return out
 
 
-async def readiness(v: Vehicle) -> Readiness:
-    """One snapshot of what upload needs: GPS fix, position estimate, home."""
+async def readiness(v: Vehicle, latest: dict[str, Any]) -> Readiness:
+    """One snapshot of what upload needs: GPS fix, position estimate, home (`latest`: the newest GPS
+    info and home position the open subscriptions have seen)."""
     h = await v.tel.health()
-    gps = await _first(v.tel.subscribe_gps_info(), 0.6)
-    home = await _first(v.tel.subscribe_home(), 0.6) if h.is_home_position_ok else None
+    gps = latest.get("gps")
+    home = latest.get("home") if h.is_home_position_ok else None
     fix = gps is not None and int(getattr(gps.fix_type, "value", gps.fix_type)) >= 3
     sats = gps.num_satellites if gps is not None else 0
     return Readiness(
@@ -265,30 +266,40 @@ async def readiness(v: Vehicle) -> Readiness:
 
 
 async def wait_ready(v: Vehicle, timeout_s: float, report: Callable[[str], None]) -> Readiness:
-    """Wait for GPS fix, position and home; say what is missing every few seconds; VehicleError on timeout."""
+    """Wait for GPS fix, position and home; say what is missing every few seconds; VehicleError on timeout.
+
+    The GPS and home subscriptions stay open for the whole wait: HOME_POSITION comes at 0.5 Hz or
+    less (and only on change on some PX4 setups), so a short look per poll could miss it every time
+    on a lossy link.
+    """
+    latest: dict[str, Any] = {}
+
+    async def follow(name: str, gen: AsyncIterator[Any]) -> None:
+        async for value in gen:
+            latest[name] = value
+
+    tasks = [
+        asyncio.create_task(follow("gps", v.tel.subscribe_gps_info())),
+        asyncio.create_task(follow("home", v.tel.subscribe_home())),
+    ]
     deadline = time.monotonic() + timeout_s
     last_said = ""
     last_t = 0.0
-    while True:
-        r = await readiness(v)
-        missing = r.missing()
-        if not missing:
-            return r
-        said = ", ".join(missing)
-        now = time.monotonic()
-        if now >= deadline:
-            raise VehicleError(f"vehicle at {v.url} not ready after {timeout_s:g} s: waiting for {said}")
-        if said != last_said or now - last_t > 5:
-            report(f"waiting for {said}")
-            last_said, last_t = said, now
-        await asyncio.sleep(0.3)
-
-
-async def _first(gen: AsyncIterator[Any], timeout_s: float) -> Any:
-    """The first value of a MAVSDK subscription, or None."""
     try:
-        return await asyncio.wait_for(gen.__anext__(), timeout_s)
-    except (TimeoutError, StopAsyncIteration):
-        return None
+        while True:
+            r = await readiness(v, latest)
+            missing = r.missing()
+            if not missing:
+                return r
+            said = ", ".join(missing)
+            now = time.monotonic()
+            if now >= deadline:
+                raise VehicleError(f"vehicle at {v.url} not ready after {timeout_s:g} s: waiting for {said}")
+            if said != last_said or now - last_t > 5:
+                report(f"waiting for {said}")
+                last_said, last_t = said, now
+            await asyncio.sleep(0.3)
     finally:
-        await gen.aclose()
+        for t in tasks:
+            t.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)

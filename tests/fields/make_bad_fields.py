@@ -154,6 +154,25 @@ def variants() -> dict[str, tuple[dict | str, str]]:
         d["features"].pop(4)
         d["features"][2]["geometry"]["coordinates"] = [LON0 + 0.3, LAT0]
 
+    @v("enclosed_checkpoint", "checkpoint is enclosed by obstacles or the boundary")
+    def _(d):
+        outer = [(6.5, 0.5), (9.5, 0.5), (9.5, 3.5), (6.5, 3.5), (6.5, 0.5)]
+        hole = [(7.3, 1.3), (7.3, 2.7), (8.7, 2.7), (8.7, 1.3), (7.3, 1.3)]
+        rings = [[[LON0 + x * D, LAT0 + y * D] for x, y in r] for r in (outer, hole)]
+        d["features"].append(
+            {
+                "type": "Feature",
+                "properties": {"role": "obstacle", "name": "walled yard"},
+                "geometry": {"type": "Polygon", "coordinates": rings},
+            }
+        )
+
+    @v("checkpoint_deep_under_obstacle", "no reachable free point within 30 m")
+    def _(d):
+        ring = [[LON0 + x * D, LAT0 + y * D] for x, y in [(1, 6), (9, 6), (9, 11), (1, 11), (1, 6)]]
+        d["features"][3]["geometry"]["coordinates"] = [ring]
+        d["features"][1]["geometry"]["coordinates"] = [LON0 + 5 * D, LAT0 + 8.5 * D]
+
     return out
 
 

@@ -10,6 +10,20 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from gcs_planner.cli_options import (
+    AUTOPILOT,
+    FIELD_VALUES,
+    FIX,
+    GRID_VALUES,
+    MISSION_BUILD,
+    PICKING,
+    PLANNING,
+    ROUTE_GA,
+    SEARCH,
+    FieldArg,
+    mission_values,
+    with_options,
+)
 from gcs_planner.errors import FieldError, GcsError
 
 app = typer.Typer(
@@ -20,21 +34,6 @@ app = typer.Typer(
 )
 
 F = TypeVar("F", bound=Callable[..., Any])
-
-FieldArg = Annotated[Path, typer.Argument(help="Field GeoJSON (see README: the field format).")]
-FixOpt = Annotated[bool, typer.Option("--fix", help="Repair invalid polygons with shapely's make_valid.")]
-AltOpt = Annotated[float | None, typer.Option("--altitude-m", help="Flight altitude above the start, m.")]
-SpeedOpt = Annotated[float | None, typer.Option("--speed-m-s", help="Cruise speed, m/s.")]
-CellOpt = Annotated[
-    float | None, typer.Option("--cell-m", help="Grid cell size, m (default 1, coarsened to fit).")
-]
-MarginOpt = Annotated[float | None, typer.Option("--safety-margin-m", help="Obstacle inflation, m.")]
-CovOpt = Annotated[
-    float | None, typer.Option("--coverage-radius-m", help="Target coverage circle radius, m.")
-]
-SearchOpt = Annotated[
-    float | None, typer.Option("--search-radius-m", help="Coverage Planner search radius R, m.")
-]
 
 
 def reports_errors(func: F) -> F:
@@ -70,16 +69,8 @@ def _load(field: Path, fix: bool, **overrides: float | None):
 
 @app.command()
 @reports_errors
-def validate(
-    field: FieldArg,
-    fix: FixOpt = False,
-    altitude_m: AltOpt = None,
-    speed_m_s: SpeedOpt = None,
-    cell_m: CellOpt = None,
-    safety_margin_m: MarginOpt = None,
-    coverage_radius_m: CovOpt = None,
-    search_radius_m: SearchOpt = None,
-) -> None:
+@with_options(FIX, FIELD_VALUES)
+def validate(field: FieldArg, **opts: Any) -> None:
     """Check a field (format, geometry, every checkpoint reachable) and print a summary; exit 2 with
     one line per problem if it is bad."""
     from gcs_planner.errors import FieldError
@@ -87,16 +78,7 @@ def validate(
     from gcs_planner.reachability import reachability_problems
     from gcs_planner.summary import field_summary
 
-    _fld, scene = _load(
-        field,
-        fix,
-        altitude_m=altitude_m,
-        speed_m_s=speed_m_s,
-        cell_m=cell_m,
-        safety_margin_m=safety_margin_m,
-        coverage_radius_m=coverage_radius_m,
-        search_radius_m=search_radius_m,
-    )
+    _fld, scene = _load(field, opts["fix"], **mission_values(opts))
     grid = build_grid(scene)
     problems = reachability_problems(scene, grid)
     if problems:
@@ -106,78 +88,30 @@ def validate(
 
 @app.command()
 @reports_errors
+@with_options(FIX, GRID_VALUES)
 def show(
     field: FieldArg,
     output: Annotated[Path, typer.Option("-o", "--output", help="PNG to write.")] = Path("field.png"),
-    fix: FixOpt = False,
-    cell_m: CellOpt = None,
-    safety_margin_m: MarginOpt = None,
-    coverage_radius_m: CovOpt = None,
+    **opts: Any,
 ) -> None:
     """Draw the field in metres: obstacles, margins, blocked grid, boundary, start/finish, checkpoints."""
     from gcs_planner.grid import build_grid
     from gcs_planner.plots import plot_field
 
-    _fld, scene = _load(
-        field, fix, cell_m=cell_m, safety_margin_m=safety_margin_m, coverage_radius_m=coverage_radius_m
-    )
+    _fld, scene = _load(field, opts["fix"], **mission_values(opts))
     grid = build_grid(scene)
     plot_field(scene, grid, output)
     typer.echo(f"wrote {output}")
 
 
-SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the route GA (same seed, same route).")]
-TimeOpt = Annotated[float, typer.Option("--time-limit-s", help="Safety cap on each route GA run, s.")]
-PlannerOpt = Annotated[
-    str, typer.Option("--path-planner", help="grid (A*, the paper's) or visibility (exact).")
-]
-WeightOpt = Annotated[
-    float | None,
-    typer.Option(
-        "--d-weight", help="Fix the weight w on d in a + b + w*d (default: swept with R, then picked)."
-    ),
-]
-PopOpt = Annotated[int, typer.Option("--population", help="GA population (a multiple of --group-size).")]
-GroupOpt = Annotated[int, typer.Option("--group-size", help="GA parent group size (elitism per group).")]
-StallOpt = Annotated[
-    int | None, typer.Option("--stall-generations", help="GA stops after K idle generations.")
-]
-PickOpt = Annotated[
-    str, typer.Option("--pick", help="Solution from the Pareto front: knee, shortest, min-loss or weight=W.")
-]
-MaxLossOpt = Annotated[
-    float | None,
-    typer.Option("--max-coverage-loss", help="Only solutions whose mean coverage loss is at most this, %."),
-]
-AutopilotOpt = Annotated[str, typer.Option("--autopilot", help="Mission dialect: px4 or ardupilot.")]
-HoldOpt = Annotated[
-    float, typer.Option("--hold-s", help="Stop at each checkpoint this long for the photo, s.")
-]
-AcceptOpt = Annotated[float, typer.Option("--acceptance-radius-m", help="Waypoint acceptance radius, m.")]
-EndOpt = Annotated[
-    str,
-    typer.Option("--end", help="At the finish: auto (rtl on a closed tour, else land), rtl, land or loiter."),
-]
-CameraOpt = Annotated[str, typer.Option("--camera", help="At each checkpoint: none or photo.")]
-GimbalOpt = Annotated[
-    float | None, typer.Option("--gimbal-pitch-deg", help="Gimbal pitch after takeoff, deg.")
-]
-FenceOpt = Annotated[bool, typer.Option("--fence/--no-fence", help="Boundary and obstacles as geofence.")]
-
-
-def _plan_options(
-    seed: int,
-    time_limit_s: float,
-    path_planner: str,
-    d_weight: float | None,
-    population: int,
-    group_size: int,
-    stall_generations: int | None,
-):
+def _plan_options(opts: dict[str, Any]):
+    """PlanOptions from a command's route-GA options and --d-weight (checked)."""
     from gcs_planner.errors import OptionError
     from gcs_planner.plan import PlanOptions
     from gcs_planner.route import RouteOptions
 
+    seed, time_limit_s, path_planner = opts["seed"], opts["time_limit_s"], opts["path_planner"]
+    d_weight = opts["d_weight"]
     if path_planner not in ("grid", "visibility"):
         raise OptionError(f"--path-planner: {path_planner!r} is not one of grid, visibility")
     if d_weight is not None and not d_weight >= 0:
@@ -187,9 +121,9 @@ def _plan_options(
     route = RouteOptions(
         seed=seed,
         time_limit_s=time_limit_s,
-        population=population,
-        group_size=group_size,
-        stall_generations=stall_generations,
+        population=opts["population"],
+        group_size=opts["group_size"],
+        stall_generations=opts["stall_generations"],
     )
     return PlanOptions(
         seed=seed,
@@ -227,29 +161,11 @@ def _mission_options(
         raise OptionError(f"mission option: {exc}") from None
 
 
-MISSION_VALUES = (
-    "altitude_m",
-    "speed_m_s",
-    "cell_m",
-    "safety_margin_m",
-    "coverage_radius_m",
-    "search_radius_m",
-)
-
-
 def _plan_from_args(field: Path, args: dict[str, Any]):
     """Plan a field from a command's planning options (its `locals()`): one path for plan, export, upload."""
     from gcs_planner.pipeline import plan_field
 
-    options = _plan_options(
-        args["seed"],
-        args["time_limit_s"],
-        args["path_planner"],
-        args["d_weight"],
-        args["population"],
-        args["group_size"],
-        args["stall_generations"],
-    )
+    options = _plan_options(args)
     return plan_field(
         field,
         options,
@@ -257,7 +173,7 @@ def _plan_from_args(field: Path, args: dict[str, Any]):
         pick=args["pick"],
         max_coverage_loss=args["max_coverage_loss"],
         sweep_weight=args["d_weight"] is None,
-        **{k: args[k] for k in MISSION_VALUES},
+        **mission_values(args),
     )
 
 
@@ -292,6 +208,7 @@ def _echo_plan(field: Path, planned, items: int, end: str = "auto") -> None:
 
 @app.command()
 @reports_errors
+@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, FIELD_VALUES)
 def plan(
     field: FieldArg,
     output: Annotated[
@@ -300,29 +217,7 @@ def plan(
             "-o", "--output", help="Directory for route.geojson, summary.json, route.png, mission.plan."
         ),
     ] = Path("out"),
-    fix: FixOpt = False,
-    seed: SeedOpt = 0,
-    time_limit_s: TimeOpt = 10.0,
-    path_planner: PlannerOpt = "grid",
-    pick: PickOpt = "knee",
-    max_coverage_loss: MaxLossOpt = None,
-    d_weight: WeightOpt = None,
-    population: PopOpt = 20,
-    group_size: GroupOpt = 5,
-    stall_generations: StallOpt = None,
-    autopilot: AutopilotOpt = "px4",
-    hold_s: HoldOpt = 2.0,
-    acceptance_radius_m: AcceptOpt = 2.0,
-    end: EndOpt = "auto",
-    camera: CameraOpt = "none",
-    gimbal_pitch_deg: GimbalOpt = None,
-    fence: FenceOpt = True,
-    altitude_m: AltOpt = None,
-    speed_m_s: SpeedOpt = None,
-    cell_m: CellOpt = None,
-    safety_margin_m: MarginOpt = None,
-    coverage_radius_m: CovOpt = None,
-    search_radius_m: SearchOpt = None,
+    **opts: Any,
 ) -> None:
     """Plan a collision-free route; write route.geojson, summary.json, route.png and mission.plan."""
     import json
@@ -333,9 +228,10 @@ def plan(
     from gcs_planner.plots import plot_route
     from gcs_planner.report import plan_summary
 
-    mopts = _mission_from_args(locals(), autopilot)
-    planned = _plan_from_args(field, locals())
-    mission = build_mission(planned.route, mopts, autopilot)  # type: ignore[arg-type]
+    autopilot = opts["autopilot"]
+    mopts = _mission_from_args(opts, autopilot)
+    planned = _plan_from_args(field, opts)
+    mission = build_mission(planned.route, mopts, autopilot)
     summary = plan_summary(planned.plan, planned.safety, waypoints=len(mission.items), extra=planned.choice)
     texts = {
         "route.geojson": write_route_geojson(planned.route, choice=planned.choice),
@@ -346,40 +242,19 @@ def plan(
     for name, text in texts.items():
         write_atomic(output / name, text)
     plot_route(planned.plan, output / "route.png")
-    _echo_plan(field, planned, len(mission.items), end)
+    _echo_plan(field, planned, len(mission.items), opts["end"])
     typer.echo(f"wrote {output}/route.geojson, summary.json, route.png, mission.plan")
 
 
 @app.command()
 @reports_errors
+@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, FIELD_VALUES)
 def export(
     field: FieldArg,
     output: Annotated[
         Path, typer.Option("-o", "--output", help="File to write: .plan, .waypoints, .geojson or .kml.")
     ],
-    fix: FixOpt = False,
-    seed: SeedOpt = 0,
-    time_limit_s: TimeOpt = 10.0,
-    path_planner: PlannerOpt = "grid",
-    pick: PickOpt = "knee",
-    max_coverage_loss: MaxLossOpt = None,
-    d_weight: WeightOpt = None,
-    population: PopOpt = 20,
-    group_size: GroupOpt = 5,
-    stall_generations: StallOpt = None,
-    autopilot: AutopilotOpt = "px4",
-    hold_s: HoldOpt = 2.0,
-    acceptance_radius_m: AcceptOpt = 2.0,
-    end: EndOpt = "auto",
-    camera: CameraOpt = "none",
-    gimbal_pitch_deg: GimbalOpt = None,
-    fence: FenceOpt = True,
-    altitude_m: AltOpt = None,
-    speed_m_s: SpeedOpt = None,
-    cell_m: CellOpt = None,
-    safety_margin_m: MarginOpt = None,
-    coverage_radius_m: CovOpt = None,
-    search_radius_m: SearchOpt = None,
+    **opts: Any,
 ) -> None:
     """Dry run: plan the field and write the mission in the format the extension names."""
     from gcs_planner.errors import OptionError
@@ -393,39 +268,29 @@ def export(
         )
     if not output.parent.is_dir():
         raise OptionError(f"-o: directory {str(output.parent)!r} does not exist")
-    mopts = _mission_from_args(locals(), autopilot)
-    planned = _plan_from_args(field, locals())
-    export_mission(planned.route, output, mopts, autopilot)  # type: ignore[arg-type]
-    _echo_plan(field, planned, len(build_mission(planned.route, mopts, autopilot).items), end)  # type: ignore[arg-type]
+    autopilot = opts["autopilot"]
+    mopts = _mission_from_args(opts, autopilot)
+    planned = _plan_from_args(field, opts)
+    export_mission(planned.route, output, mopts, autopilot)
+    _echo_plan(field, planned, len(build_mission(planned.route, mopts, autopilot).items), opts["end"])
     typer.echo(f"wrote {output}")
 
 
 @app.command()
 @reports_errors
+@with_options(FIX, PICKING, ROUTE_GA, GRID_VALUES, SEARCH)
 def pareto(
     field: FieldArg,
     output: Annotated[
         Path, typer.Option("-o", "--output", help="Directory for pareto.json and pareto.png.")
     ] = Path("out"),
-    fix: FixOpt = False,
     r_max_m: Annotated[
         float | None, typer.Option("--r-max-m", help="Largest R swept (default: search + coverage radius).")
     ] = None,
     r_steps: Annotated[int, typer.Option("--r-steps", help="R values from 0 to R_max.")] = 16,
     weights: Annotated[str, typer.Option("--weights", help="Comma-separated weights on d to sweep.")] = "",
     workers: Annotated[int | None, typer.Option("--workers", help="Processes (default: all cores).")] = None,
-    pick: PickOpt = "knee",
-    max_coverage_loss: MaxLossOpt = None,
-    seed: SeedOpt = 0,
-    time_limit_s: TimeOpt = 10.0,
-    path_planner: PlannerOpt = "grid",
-    population: PopOpt = 20,
-    group_size: GroupOpt = 5,
-    stall_generations: StallOpt = None,
-    cell_m: CellOpt = None,
-    safety_margin_m: MarginOpt = None,
-    coverage_radius_m: CovOpt = None,
-    search_radius_m: SearchOpt = None,
+    **opts: Any,
 ) -> None:
     """Sweep R and the weight on d; write every candidate, the front and the pick (paper Fig. 16)."""
     import json
@@ -447,15 +312,9 @@ def pareto(
         raise OptionError(f"--weights: {weights!r} is not a comma-separated list of numbers") from None
     if any(not w >= 0 for w in wlist):
         raise OptionError(f"--weights: weights must be >= 0, got {weights!r}")
-    options = _plan_options(seed, time_limit_s, path_planner, None, population, group_size, stall_generations)
-    _fld, scene = _load(
-        field,
-        fix,
-        cell_m=cell_m,
-        safety_margin_m=safety_margin_m,
-        coverage_radius_m=coverage_radius_m,
-        search_radius_m=search_radius_m,
-    )
+    options = _plan_options({**opts, "d_weight": None})
+    pick, max_coverage_loss = opts["pick"], opts["max_coverage_loss"]
+    _fld, scene = _load(field, opts["fix"], **mission_values(opts))
     grid = build_grid(scene)
     radii = default_radii(scene, r_max_m, r_steps)
     with progress_printer("sweep") as progress:

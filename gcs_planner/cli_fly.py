@@ -276,36 +276,12 @@ def run_sitl_upload(
 
 def register(app: typer.Typer) -> None:
     """Add `upload` and `sitl` to the gcs-plan app (cli.py calls this; the import here avoids a cycle)."""
-    from gcs_planner.cli import (
-        AcceptOpt,
-        AltOpt,
-        CameraOpt,
-        CellOpt,
-        CovOpt,
-        EndOpt,
-        FenceOpt,
-        FixOpt,
-        GimbalOpt,
-        GroupOpt,
-        HoldOpt,
-        MarginOpt,
-        MaxLossOpt,
-        PickOpt,
-        PlannerOpt,
-        PopOpt,
-        SearchOpt,
-        SeedOpt,
-        SpeedOpt,
-        StallOpt,
-        TimeOpt,
-        WeightOpt,
-        _mission_from_args,
-        _plan_from_args,
-        reports_errors,
-    )
+    from gcs_planner.cli import _mission_from_args, _plan_from_args, reports_errors
+    from gcs_planner.cli_options import FIELD_VALUES, MISSION_BUILD, PLANNING, with_options
 
     @app.command()
     @reports_errors
+    @with_options(PLANNING, MISSION_BUILD, FIELD_VALUES)
     def upload(
         source: SourceArg,
         connect: ConnectOpt = None,
@@ -320,28 +296,7 @@ def register(app: typer.Typer) -> None:
         no_live: NoLiveOpt = False,
         speedup: SpeedupOpt = 20.0,
         autopilot: ForceAutopilotOpt = None,
-        fix: FixOpt = False,
-        seed: SeedOpt = 0,
-        time_limit_s: TimeOpt = 10.0,
-        path_planner: PlannerOpt = "grid",
-        pick: PickOpt = "knee",
-        max_coverage_loss: MaxLossOpt = None,
-        d_weight: WeightOpt = None,
-        population: PopOpt = 20,
-        group_size: GroupOpt = 5,
-        stall_generations: StallOpt = None,
-        hold_s: HoldOpt = 2.0,
-        acceptance_radius_m: AcceptOpt = 2.0,
-        end: EndOpt = "auto",
-        camera: CameraOpt = "none",
-        gimbal_pitch_deg: GimbalOpt = None,
-        fence: FenceOpt = True,
-        altitude_m: AltOpt = None,
-        speed_m_s: SpeedOpt = None,
-        cell_m: CellOpt = None,
-        safety_margin_m: MarginOpt = None,
-        coverage_radius_m: CovOpt = None,
-        search_radius_m: SearchOpt = None,
+        **opts: Any,
     ) -> None:
         """Upload a planned field (or a .plan/.waypoints) to a vehicle, verify it, and optionally fly it."""
         from gcs_planner.mission import load_mission_file
@@ -381,9 +336,9 @@ def register(app: typer.Typer) -> None:
             echo=typer.echo,
         )
         if suffix in (".geojson", ".json"):
-            job.mission_options = _mission_from_args(locals(), autopilot or "px4")
+            job.mission_options = _mission_from_args(opts, autopilot or "px4")
             typer.echo(f"planning {source} ...")
-            planned = _plan_from_args(source, locals())
+            planned = _plan_from_args(source, opts)
             job.route = planned.route
             job.plan_summary = summarize(planned, len(planned.route.path))
             p = planned.plan

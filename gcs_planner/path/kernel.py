@@ -128,6 +128,40 @@ def _h(mode, v, cols_p, hr, hc, delta):
     return h if h > 0.0 else 0.0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _sift_down(hk, hv, i, n, lk, lv):
+    """Place (lk, lv) at slot i of the binary heap hk/hv[:n], moving smaller children up."""
+    while True:
+        c = 2 * i + 1
+        if c >= n:
+            break
+        if c + 1 < n and hk[c + 1] < hk[c]:
+            c += 1
+        if hk[c] >= lk:
+            break
+        hk[i] = hk[c]
+        hv[i] = hv[c]
+        i = c
+    hk[i] = lk
+    hv[i] = lv
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _push(hk, hv, n, key, v):
+    """Add (key, v) to the heap hk/hv[:n] (room assumed); returns the new size."""
+    j = n
+    while j > 0:
+        p = (j - 1) >> 1
+        if hk[p] <= key:
+            break
+        hk[j] = hk[p]
+        hv[j] = hv[p]
+        j = p
+    hk[j] = key
+    hv[j] = v
+    return n + 1
+
+
 @njit(cache=True, nogil=True)
 def search(
     blk,
@@ -195,17 +229,7 @@ def search(
             g[v] = src_cost[i]
             pred[v] = -1
             key = src_cost[i] + hweight * _h(hmode, v, cols_p, hr, hc, hdelta)
-            j = n
-            while j > 0:
-                p = (j - 1) >> 1
-                if hk[p] <= key:
-                    break
-                hk[j] = hk[p]
-                hv[j] = hv[p]
-                j = p
-            hk[j] = key
-            hv[j] = v
-            n += 1
+            n = _push(hk, hv, n, key, np.int32(v))
     expanded = 0
     while n > 0 and (remaining > 0 or n_tgt == 0):
         # pop
@@ -213,22 +237,7 @@ def search(
         v = np.int64(hv[0])
         n -= 1
         if n > 0:
-            lk = hk[n]
-            lv = hv[n]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= n:
-                    break
-                if c + 1 < n and hk[c + 1] < hk[c]:
-                    c += 1
-                if hk[c] >= lk:
-                    break
-                hk[i] = hk[c]
-                hv[i] = hv[c]
-                i = c
-            hk[i] = lk
-            hv[i] = lv
+            _sift_down(hk, hv, 0, n, hk[n], hv[n])
         if state[v] == closed_s:
             continue
         if key > max_cost:
@@ -280,17 +289,7 @@ def search(
                 key = nd + hweight * _h(hmode, w, cols_p, hr, hc, hdelta) if hmode != 0 else nd
                 if n == cap:
                     n = _compact(hk, hv, n, state, g, open_s, hmode, cols_p, hr, hc, hdelta, hweight)
-                j = n
-                while j > 0:
-                    p = (j - 1) >> 1
-                    if hk[p] <= key:
-                        break
-                    hk[j] = hk[p]
-                    hv[j] = hv[p]
-                    j = p
-                hk[j] = key
-                hv[j] = np.int32(w)
-                n += 1
+                n = _push(hk, hv, n, key, np.int32(w))
     return best, best_cell, expanded
 
 
@@ -309,22 +308,7 @@ def _compact(hk, hv, n, state, g, open_s, hmode, cols_p, hr, hc, hdelta, hweight
         hv[m] = hv[i]
         m += 1
     for start in range(m // 2 - 1, -1, -1):
-        i = start
-        lk = hk[i]
-        lv = hv[i]
-        while True:
-            c = 2 * i + 1
-            if c >= m:
-                break
-            if c + 1 < m and hk[c + 1] < hk[c]:
-                c += 1
-            if hk[c] >= lk:
-                break
-            hk[i] = hk[c]
-            hv[i] = hv[c]
-            i = c
-        hk[i] = lk
-        hv[i] = lv
+        _sift_down(hk, hv, start, m, hk[start], hv[start])
     return m
 
 

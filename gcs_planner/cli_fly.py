@@ -215,6 +215,7 @@ async def run_upload(job: UploadJob) -> UploadResult:
             arm_timeout_s=job.arm_timeout_s,
             monitor_timeout_s=job.monitor_timeout_s,
             speedup=job.speedup,
+            home_tolerance_m=job.home_tolerance_m,
         )
         log = await fly_mission(v, ref, opts, display, status)
         report = build_report(ref, log.track, log.outcome)

@@ -133,3 +133,8 @@ def with_options(*groups: tuple[inspect.Parameter, ...]) -> Callable[[F], F]:
 def mission_values(opts: dict[str, Any]) -> dict[str, float | None]:
     """The field-value overrides among a command's options (those it declares)."""
     return {k: opts[k] for k in MISSION_VALUES if k in opts}
+
+
+def defaults(*groups: tuple[inspect.Parameter, ...]) -> dict[str, Any]:
+    """The groups' option values when none is given on the command line."""
+    return {p.name: p.default for g in groups for p in g}

@@ -45,13 +45,14 @@ def planned(request: pytest.FixtureRequest, name: str) -> tuple[Any, dict[str, A
     """(GeoRoute, summary) of missions/<name>.geojson, planned as `gcs-plan upload` does (cached)."""
     from gcs_planner.cli import _plan_options
     from gcs_planner.cli_fly import summarize
+    from gcs_planner.cli_options import PLANNING, defaults
     from gcs_planner.pipeline import plan_field
 
     field = MISSIONS / f"{name}.geojson"
     cache = Path(request.config.cache.mkdir("gcs_fly_plans")) / f"{name}-{_planner_key(field)}.pkl"
     if cache.exists():
         return pickle.loads(cache.read_bytes())
-    p = plan_field(field, _plan_options(0, 10.0, "grid", None, 20, 5, None))
+    p = plan_field(field, _plan_options(defaults(PLANNING)))
     out = (p.route, summarize(p, len(p.route.path)))
     cache.write_bytes(pickle.dumps(out))
     return out

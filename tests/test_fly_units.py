@@ -127,3 +127,34 @@ def test_mode_names_and_line_display(capsys):
     d.event("vehicle: hello")
     out = capsys.readouterr().out
     assert "item 2/5" in out and "vehicle: hello" in out
+
+
+@pytest.mark.parametrize(("north_m", "ok"), [(0.0, True), (4.0, True), (6.0, False), (300.0, False)])
+def test_arming_needs_the_vehicle_still_at_the_start(north_m: float, ok: bool) -> None:
+    """A vehicle moved after the upload's home check is not armed (its first leg was never checked)."""
+    import asyncio
+    from types import SimpleNamespace
+
+    from gcs_planner.vehicle.fly import check_at_start
+
+    lat, lon = ll(north_m, 0.0)
+    w = SimpleNamespace(
+        log=SimpleNamespace(track=[TrackPoint(0.0, 0.0, lat, lon, 0.0, 0.0)]),
+        ref=SimpleNamespace(home=(*ll(0.0, 0.0), 0.0)),
+    )
+    if ok:
+        asyncio.run(check_at_start(w, 5.0))  # type: ignore[arg-type]
+    else:
+        with pytest.raises(VehicleError, match=r"m from the planned start.*not arming"):
+            asyncio.run(check_at_start(w, 5.0))  # type: ignore[arg-type]
+
+
+def test_arming_needs_a_position() -> None:
+    import asyncio
+    from types import SimpleNamespace
+
+    from gcs_planner.vehicle.fly import check_at_start
+
+    w = SimpleNamespace(log=SimpleNamespace(track=[]), ref=SimpleNamespace(home=(0.0, 0.0, 0.0)))
+    with pytest.raises(VehicleError, match="no position from the vehicle"):
+        asyncio.run(check_at_start(w, 5.0, wait_s=0.2))  # type: ignore[arg-type]

@@ -278,3 +278,24 @@ def test_fast_rejection_matches_shapely() -> None:
     slow = clear.lines_clear(shapely.linestrings(np.stack([a, b], axis=1)))
     np.testing.assert_array_equal(clear.segments_clear(a, b), slow)
     assert clear.edge_index is not None and clear.edge_index.reject(a, b).sum() > 1000
+
+
+def test_classified_checks_with_free_ends_match_shapely() -> None:
+    """With both ends free, the numba pass alone accepts segments apart from every edge: same answers."""
+    from gcs_planner.path.clearance import CROSSES, MISSES, UNSURE
+    from gcs_planner.path.visibility import corners
+
+    scene = bench_like_scene(11)
+    clear = Clearance.from_scene(scene)
+    rng = np.random.default_rng(4)
+    pts = rng.uniform(-5, 125, (6000, 2))
+    c = corners(scene.inflated, scene.boundary, clear)
+    pts = np.vstack([pts[clear.points_free(pts)], c.xy])  # free points and pushed corners
+    k = rng.integers(0, len(pts), (2, 8000))
+    a, b = pts[k[0]], pts[k[1]]
+    slow = clear.lines_clear(shapely.linestrings(np.stack([a, b], axis=1)))
+    np.testing.assert_array_equal(clear.segments_clear(a, b, ends_free=True), slow)
+    rel = clear.edge_index.classify(a, b)  # type: ignore[union-attr]
+    assert (rel == MISSES).sum() > 1000 and (rel == CROSSES).sum() > 1000
+    assert not slow[rel == CROSSES].any() and slow[rel == MISSES].all()
+    assert set(np.unique(rel).tolist()) <= {MISSES, CROSSES, UNSURE}

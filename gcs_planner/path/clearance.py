@@ -51,11 +51,12 @@ class EdgeIndex:
         start, items = _bucket_edges(ex0, ex1, ey0, ey1, nbx, nby)
         return cls(edges, start, items, x0, y0, size, nbx, nby)
 
-    def reject(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(k,) bool: segment a-b certainly crosses an edge (a proper crossing, by a margin)."""
+    def classify(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(k,) int8 per segment a-b: CROSSES (properly crosses an edge, by a margin), MISSES (every
+        nearby edge is strictly apart from it) or UNSURE (touches or nearly touches an edge)."""
         if len(a) == 0 or len(self.edges) == 0:
-            return np.zeros(len(a), dtype=bool)
-        return _reject(
+            return np.full(len(a), MISSES, dtype=np.int8)
+        return _classify(
             np.ascontiguousarray(a, dtype=np.float64),
             np.ascontiguousarray(b, dtype=np.float64),
             self.edges,
@@ -67,6 +68,10 @@ class EdgeIndex:
             np.int64(self.nbx),
             np.int64(self.nby),
         )
+
+    def reject(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(k,) bool: segment a-b certainly crosses an edge."""
+        return self.classify(a, b) == CROSSES
 
 
 @njit(cache=True, nogil=True)
@@ -89,26 +94,39 @@ def _bucket_edges(ex0, ex1, ey0, ey1, nbx, nby):
     return start, items
 
 
+MISSES, CROSSES, UNSURE = 0, 1, 2
+
+
 @njit(cache=True, nogil=True)
-def _crosses(ax, ay, bx, by, e):
-    """A proper crossing of a-b and edge e, every orientation clear of zero by a relative margin."""
+def _relation(ax, ay, bx, by, e):
+    """Segment a-b against edge e: MISSES when one lies strictly on one side of the other's line,
+    CROSSES on a proper crossing, UNSURE otherwise; "strictly" by a margin relative to the lengths."""
     cx, cy, dx, dy = e[0], e[1], e[2], e[3]
     lab = math.hypot(bx - ax, by - ay)
     lcd = math.hypot(dx - cx, dy - cy)
     tol = 1e-9 * lab * lcd + 1e-12
     o1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
     o2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
-    if not ((o1 > tol and o2 < -tol) or (o1 < -tol and o2 > tol)):
-        return False
+    if (o1 > tol and o2 > tol) or (o1 < -tol and o2 < -tol):
+        return MISSES
     o3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
     o4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
-    return (o3 > tol and o4 < -tol) or (o3 < -tol and o4 > tol)
+    if (o3 > tol and o4 > tol) or (o3 < -tol and o4 < -tol):
+        return MISSES
+    if ((o1 > tol and o2 < -tol) or (o1 < -tol and o2 > tol)) and (
+        (o3 > tol and o4 < -tol) or (o3 < -tol and o4 > tol)
+    ):
+        return CROSSES
+    return UNSURE
 
 
 @njit(cache=True, nogil=True)
-def _reject(a, b, edges, start, items, gx0, gy0, gs, nbx, nby):
+def _classify(a, b, edges, start, items, gx0, gy0, gs, nbx, nby):
+    """Per segment, over the edges in the buckets it passes: CROSSES if any, else UNSURE if any,
+    else MISSES. An edge meeting the segment is in the bucket of the meeting point, and the walk
+    visits every bucket the segment enters (at an exact bucket corner, the one diagonally across)."""
     n = a.shape[0]
-    out = np.zeros(n, dtype=np.bool_)
+    out = np.zeros(n, dtype=np.int8)
     for k in range(n):
         ax = a[k, 0]
         ay = a[k, 1]
@@ -132,15 +150,18 @@ def _reject(a, b, edges, start, items, gx0, gy0, gs, nbx, nby):
         tx = ((c + 1 - x0) if ddx > 0 else (x0 - c)) * tdx if ddx != 0 else np.inf
         ty = ((r + 1 - y0) if ddy > 0 else (y0 - r)) * tdy if ddy != 0 else np.inf
         steps = abs(c1 - c) + abs(r1 - r)
-        hit = False
+        res = MISSES
         for _ in range(steps + 1):
             if 0 <= r < nby and 0 <= c < nbx:
                 bk = r * nbx + c
                 for q in range(start[bk], start[bk + 1]):
-                    if _crosses(ax, ay, bx, by, edges[items[q]]):
-                        hit = True
+                    rel = _relation(ax, ay, bx, by, edges[items[q]])
+                    if rel == CROSSES:
+                        res = CROSSES
                         break
-            if hit:
+                    if rel == UNSURE:
+                        res = UNSURE
+            if res == CROSSES:
                 break
             if tx < ty:
                 c += sx
@@ -148,7 +169,7 @@ def _reject(a, b, edges, start, items, gx0, gy0, gs, nbx, nby):
             else:
                 r += sy
                 ty += tdy
-        out[k] = hit
+        out[k] = res
     return out
 
 
@@ -157,7 +178,8 @@ class Clearance:
     """Exact segment checks. Obstacles are the inflated polygon parts in an STR tree (0.3 us a query).
 
     A numba pass over the ring edges first rejects the segments that properly cross one (so most
-    blocked segments never reach shapely); every segment it does not reject is decided by shapely.
+    blocked segments never reach shapely); every segment it does not reject is decided by shapely,
+    unless the caller vouches for its ends (`ends_free`) and it is strictly apart from every edge.
     """
 
     parts: np.ndarray  # shapely Polygons, the parts of the inflated obstacles
@@ -182,16 +204,22 @@ class Clearance:
     def from_scene(cls, scene) -> Clearance:
         return cls.build(scene.inflated, scene.boundary)
 
-    def segments_clear(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(k,) bool: segment a[i]-b[i] does not touch any inflated obstacle and stays in the boundary."""
+    def segments_clear(self, a: np.ndarray, b: np.ndarray, ends_free: bool = False) -> np.ndarray:
+        """(k,) bool: segment a[i]-b[i] does not touch any inflated obstacle and stays in the boundary.
+
+        `ends_free`: the caller knows every end is free (points_free); then a segment strictly apart
+        from every ring edge is clear without shapely (it cannot enter an obstacle or leave the
+        boundary without meeting an edge), and only the near-touching ones go to shapely.
+        """
         a = np.atleast_2d(np.asarray(a, dtype=np.float64))
         b = np.atleast_2d(np.asarray(b, dtype=np.float64))
         if len(a) == 0:
             return np.zeros(0, dtype=bool)
         if self.edge_index is None:
             return self.lines_clear(shapely.linestrings(np.stack([a, b], axis=1)))
-        ok = ~self.edge_index.reject(a, b)
-        idx = np.flatnonzero(ok)
+        rel = self.edge_index.classify(a, b)
+        ok = rel != CROSSES
+        idx = np.flatnonzero(ok & (rel == UNSURE)) if ends_free else np.flatnonzero(ok)
         if len(idx):
             ok[idx] = self.lines_clear(shapely.linestrings(np.stack([a[idx], b[idx]], axis=1)))
         return ok

@@ -20,6 +20,7 @@ search's tree does not depend on its other targets), so cached and uncached call
 
 from __future__ import annotations
 
+import functools
 import itertools
 import os
 import queue
@@ -87,17 +88,13 @@ class Legs:
 
 
 class _Prep:
-    """What every call on one scene and grid shares: exact checks, the padded grid with its exact
-    moves near obstacles (exact_moves.py), component labels over those moves, corners."""
+    """What every call on one scene and grid shares: exact checks, corners and, built on first use
+    (the visibility planner never needs them), the padded grid with its exact moves near obstacles
+    (exact_moves.py) and the component labels over those moves."""
 
     def __init__(self, scene: Scene, grid: Grid):
+        self.grid = grid
         self.clear = Clearance.from_scene(scene)
-        self.pg = PaddedGrid(grid.blocked, CONNECTIVITY)
-        refine(self.pg, grid, self.clear)
-        rows, cols = grid.shape
-        padded = self.pg.flat.reshape(rows + 2 * PAD, -1)
-        self.usable = padded[PAD : PAD + rows, PAD : PAD + cols] == 0  # free or band cells
-        self.labels = kernel.components(self.pg.flat, self.pg.mm, self.pg.off)
         c = corners(scene.inflated, scene.boundary, self.clear)
         x0, y0 = grid.x0, grid.y0
         rows, cols = grid.shape
@@ -107,6 +104,23 @@ class _Prep:
         self.pool: queue.SimpleQueue[Workspace] = queue.SimpleQueue()
         self.n_ws = 0
         self.graph: VisibilityGraph | None = None
+
+    @functools.cached_property
+    def pg(self) -> PaddedGrid:
+        pg = PaddedGrid(self.grid.blocked, CONNECTIVITY)
+        refine(pg, self.grid, self.clear)
+        return pg
+
+    @functools.cached_property
+    def usable(self) -> np.ndarray:
+        """(rows, cols) bool: free or band cells."""
+        rows, cols = self.grid.shape
+        padded = self.pg.flat.reshape(rows + 2 * PAD, -1)
+        return padded[PAD : PAD + rows, PAD : PAD + cols] == 0
+
+    @functools.cached_property
+    def labels(self) -> np.ndarray:
+        return kernel.components(self.pg.flat, self.pg.mm, self.pg.off)
 
     def drop_workspaces(self) -> None:
         self.pool = queue.SimpleQueue()
@@ -203,7 +217,7 @@ def compute_legs(
     if len(mi):
         a, b = pts[iu[mi]], pts[ju[mi]]
         same = np.all(a == b, axis=1)
-        straight_u[mi] = same | clear.segments_clear(a, b)
+        straight_u[mi] = same | clear.segments_clear(a, b, ends_free=True)  # ends checked above
     straight = np.eye(m, dtype=bool)
     straight[iu, ju] = straight[ju, iu] = straight_u
     eucl = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
@@ -299,7 +313,7 @@ def pair_lengths(scene: Scene, grid: Grid, a: np.ndarray, b: np.ndarray, cache: 
     if todo:
         pi = np.array([p[0] for p in todo.values()])
         pj = np.array([p[1] for p in todo.values()])
-        straight = prep.clear.segments_clear(pts[pi], pts[pj])
+        straight = prep.clear.segments_clear(pts[pi], pts[pj], ends_free=True)
         for key, s, i, j in zip(todo, straight, pi, pj, strict=True):
             if s:
                 cache.pairs[key] = (True, float(np.hypot(*(pts[i] - pts[j]))), None)

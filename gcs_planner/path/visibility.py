@@ -4,8 +4,9 @@ In a polygonal free space a shortest path bends only at convex obstacle corners 
 boundary corners). Those corners, pushed PUSH_M into free space so that edges along a polygon do
 not touch it, plus the query points are the nodes; an edge joins two nodes when it is tangent at
 both ends (no shortest path turns elsewhere: a numba O(V^2) test with O(E) memory) and exactly
-clear (a numba edge-crossing pass rejects most blocked candidates, shapely decides the rest, in
-chunks). Used as a planner and as the reference the grid planner is measured against.
+clear (a numba pass over the ring edges decides every candidate that properly crosses an edge or
+keeps strictly apart from all of them, shapely the near-touching rest, in chunks). Used as a
+planner and as the reference the grid planner is measured against.
 """
 
 from __future__ import annotations
@@ -146,7 +147,7 @@ def build_graph(
 ) -> VisibilityGraph:
     c = corners(inflated, boundary, clear)
     iu, ju = _bitangent_pairs(c.at, c.prev, c.next, c.at, True)
-    vis = _clear_chunked(clear, c.xy[iu], c.xy[ju])
+    vis = _clear_chunked(clear, c.xy[iu], c.xy[ju], ends_free=True)  # corners(): all free
     iu, ju = iu[vis], ju[vis]
     return VisibilityGraph(c, (iu, ju, np.hypot(*(c.xy[iu] - c.xy[ju]).T)), clear)
 
@@ -172,12 +173,17 @@ class VisibilityPaths:
         return self.nodes[seq[::-1]]
 
 
-def _clear_chunked(clear: Clearance, a: np.ndarray, b: np.ndarray, chunk: int = 200_000) -> np.ndarray:
+def _clear_chunked(
+    clear: Clearance, a: np.ndarray, b: np.ndarray, ends_free: bool, chunk: int = 200_000
+) -> np.ndarray:
     """Exact segment checks in bounded-memory chunks."""
     if len(a) == 0:
         return np.zeros(0, dtype=bool)
     return np.concatenate(
-        [clear.segments_clear(a[k : k + chunk], b[k : k + chunk]) for k in range(0, len(a), chunk)]
+        [
+            clear.segments_clear(a[k : k + chunk], b[k : k + chunk], ends_free=ends_free)
+            for k in range(0, len(a), chunk)
+        ]
     )
 
 
@@ -187,15 +193,16 @@ def shortest_paths(vg: VisibilityGraph, points: np.ndarray) -> VisibilityPaths:
     m, v = len(pts), len(vg.corners.xy)
     c = vg.corners
     rows, cols, w = [vg.edges[0]], [vg.edges[1]], [vg.edges[2]]
+    free = bool(vg.clear.points_free(pts).all()) if m else True
     if v and m:
         ci, pi = _bitangent_pairs(c.at, c.prev, c.next, pts, False)
-        vis = _clear_chunked(vg.clear, pts[pi], c.xy[ci])
+        vis = _clear_chunked(vg.clear, pts[pi], c.xy[ci], ends_free=free)
         pi, ci = pi[vis], ci[vis]
         rows.append(v + pi)
         cols.append(ci)
         w.append(np.hypot(*(pts[pi] - c.xy[ci]).T))
     iu, ju = np.triu_indices(m, k=1)
-    vis = vg.clear.segments_clear(pts[iu], pts[ju]) if len(iu) else np.zeros(0, dtype=bool)
+    vis = vg.clear.segments_clear(pts[iu], pts[ju], ends_free=free) if len(iu) else np.zeros(0, dtype=bool)
     rows.append(v + iu[vis])
     cols.append(v + ju[vis])
     w.append(np.maximum(np.hypot(*(pts[iu[vis]] - pts[ju[vis]]).T), 1e-12))

@@ -41,6 +41,7 @@ class FlyOptions:
     monitor_timeout_s: float | None = None  # wall s; None = watch until landed (real vehicles)
     abort_timeout_s: float = 600.0  # wall s to confirm the abort (mode change, then landed)
     speedup: float = 1.0  # only for the ETA in wall seconds
+    home_tolerance_m: float = 5.0  # the vehicle must still stand this close to the start to arm
 
 
 @dataclass
@@ -248,10 +249,28 @@ async def _arm(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> Non
         await asyncio.sleep(1.0)
 
 
+async def check_at_start(w: _Watch, tolerance_m: float, wait_s: float = 5.0) -> None:
+    """Refuse to arm unless the vehicle still stands at the planned start: it climbs where it
+    stands and flies from there to the first waypoint, a leg checked against the obstacles only
+    from the start (the home check before the upload could be minutes old)."""
+    if not await _wait(lambda: bool(w.log.track), wait_s):
+        raise VehicleError(f"no position from the vehicle within {wait_s:g} s; not arming")
+    p = w.log.track[-1]
+    lat, lon = w.ref.home[0], w.ref.home[1]
+    d = distance_m(p.lat, p.lon, lat, lon)
+    if d > tolerance_m:
+        raise VehicleError(
+            f"vehicle at ({p.lat:.7f}, {p.lon:.7f}) is {d:.1f} m from the planned start "
+            f"({lat:.7f}, {lon:.7f}); the limit is {tolerance_m:g} m (--home-tolerance-m): not arming "
+            "(was it moved after the upload?)"
+        )
+
+
 async def _arm_and_start(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> None:
     """Arm then start at once (armed-on-ground auto-disarm is 10 s); retry if it disarmed first."""
     from mavsdk.asyncio.plugins.mission_raw import MissionRawError
 
+    await check_at_start(w, opts.home_tolerance_m)
     for attempt in range(3):
         await _arm(v, w, opts, display)
         try:

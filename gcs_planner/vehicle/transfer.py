@@ -13,7 +13,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -150,6 +150,7 @@ def _result_name(exc: BaseException) -> str:
 
 
 TRANSIENT = ("TIMEOUT", "timed out", "PROTOCOL_ERROR", "BUSY")
+STEP_ATTEMPTS = 4  # tries of one transfer step on a transient failure (lossy link)
 
 
 async def upload_and_verify(
@@ -184,31 +185,45 @@ async def upload_once(
         "seq 0 is the vehicle's home (ArduPilot): only its command is compared" if ardu else "none"
     )
     step = "clearing the old mission"
+
+    async def do(name: str, make: Callable[[], Awaitable[Any]]) -> Any:
+        """One protocol step, repeated on a transient failure: every step is idempotent (a clear, a
+        whole upload that replaces, a download), and on a lossy radio it is cheaper to repeat one
+        than the whole transfer."""
+        nonlocal step
+        step = name
+        for attempt in range(1, STEP_ATTEMPTS + 1):
+            try:
+                return await asyncio.wait_for(make(), timeout_s)
+            except Exception as exc:
+                why = (
+                    f"timed out after {timeout_s:g} s" if isinstance(exc, TimeoutError) else _result_name(exc)
+                )
+                if attempt == STEP_ATTEMPTS or not any(k in why for k in TRANSIENT):
+                    raise
+                log(f"warning: {name}: {why}; retrying this step ({attempt + 1}/{STEP_ATTEMPTS})")
+        raise AssertionError("unreachable")
+
     try:
-        await asyncio.wait_for(v.mission.clear_mission(), timeout_s)
-        step = "uploading the mission"
-        await asyncio.wait_for(v.mission.upload_mission(to_mavsdk(mission.items)), timeout_s)
+        await do("clearing the old mission", v.mission.clear_mission)
+        await do("uploading the mission", lambda: v.mission.upload_mission(to_mavsdk(mission.items)))
         if fence:
-            step = "uploading the geofence"
-            await asyncio.wait_for(v.mission.upload_geofence(to_mavsdk(fence)), timeout_s)
+            await do("uploading the geofence", lambda: v.mission.upload_geofence(to_mavsdk(fence)))
         if rally:
-            step = "uploading the rally points"
-            await asyncio.wait_for(v.mission.upload_rally_points(to_mavsdk(rally)), timeout_s)
+            await do("uploading the rally points", lambda: v.mission.upload_rally_points(to_mavsdk(rally)))
         log(
             f"uploaded {len(mission.items)} mission items, {len(fence)} fence vertices, "
             f"{len(rally)} rally points"
         )
-        step = "downloading the mission for verification"
-        got = await asyncio.wait_for(v.mission.download_mission(), timeout_s)
+        got = await do("downloading the mission for verification", v.mission.download_mission)
         ver.mismatches = compare("mission", mission.items, got, home_slot=ardu)
         if fence:
-            step = "downloading the geofence for verification"
-            ver.mismatches += compare(
-                "fence", fence, await asyncio.wait_for(v.mission.download_geofence(), timeout_s)
-            )
+            got_fence = await do("downloading the geofence for verification", v.mission.download_geofence)
+            ver.mismatches += compare("fence", fence, got_fence)
         if rally:
-            step = "downloading the rally points for verification"
-            got_rally = await asyncio.wait_for(v.mission.download_rallypoints(), timeout_s)
+            got_rally = await do(
+                "downloading the rally points for verification", v.mission.download_rallypoints
+            )
             ver.mismatches += compare("rally", rally, got_rally)
     except (Exception, asyncio.CancelledError) as exc:
         if isinstance(exc, TimeoutError):

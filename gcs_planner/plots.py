@@ -64,7 +64,9 @@ def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: b
 
 
 def new_figure() -> tuple[Figure, Axes]:
+    # fixed margins: bbox_inches="tight" would draw the figure twice (a third of `plan`'s output time)
     fig, ax = plt.subplots(figsize=(9, 9), dpi=110)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.95)
     return fig, ax
 
 
@@ -73,7 +75,7 @@ def save(fig: Figure, path: Path) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.png")
-    fig.savefig(tmp, bbox_inches="tight")
+    fig.savefig(tmp)
     plt.close(fig)
     os.replace(tmp, path)
 

@@ -112,6 +112,20 @@ def _mission_for(job: UploadJob, dialect: str) -> Any:
         raise MissionFileError(
             f"{job.source.name} has no planned home (home row / plannedHomePosition is 0, 0)"
         )
+    from gcs_planner.vehicle.fence_check import fence_problems
+
+    problems = fence_problems(mission)
+    if problems:
+        more = f" (+{len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise MissionFileError(
+            f"{job.source.name}: {problems[0]}{more}; nothing was uploaded: move the waypoint in "
+            "QGroundControl or plan the field again"
+        )
+    if not mission.fence:
+        job.echo(
+            f"warning: {job.source.name} carries no geofence, so its path cannot be checked against "
+            "obstacles before the upload"
+        )
     return mission
 
 

@@ -299,3 +299,32 @@ def test_classified_checks_with_free_ends_match_shapely() -> None:
     assert (rel == MISSES).sum() > 1000 and (rel == CROSSES).sum() > 1000
     assert not slow[rel == CROSSES].any() and slow[rel == MISSES].all()
     assert set(np.unique(rel).tolist()) <= {MISSES, CROSSES, UNSURE}
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dijkstra_many_matches_scipy(seed: int) -> None:
+    """The visibility planner's numba Dijkstra against scipy's, distances and valid predecessors."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    from gcs_planner.path.visibility import dijkstra_many
+
+    rng = np.random.default_rng(seed)
+    n, e = 300, 900 + 300 * seed
+    r, c = rng.integers(0, n, e), rng.integers(0, n, e)
+    keep = r != c
+    g = sp.coo_matrix((rng.random(keep.sum()) + 0.01, (r[keep], c[keep])), shape=(n, n)).tocsr()
+    g = g.maximum(g.T).tocsr()
+    src = rng.choice(n, 25, replace=False)
+    dist, pred = dijkstra_many(g, src)
+    ref = dijkstra(g, directed=False, indices=src)
+    np.testing.assert_allclose(dist, ref, rtol=1e-12, atol=1e-12)
+    dense = g.toarray()
+    for q, s in enumerate(src):
+        for t in np.flatnonzero(np.isfinite(dist[q]))[:40]:
+            total, k = 0.0, int(t)
+            while k != s:
+                total += dense[pred[q, k], k]
+                k = int(pred[q, k])
+            assert total == pytest.approx(dist[q, t])
+        assert np.all(pred[q][~np.isfinite(dist[q])] == -1)

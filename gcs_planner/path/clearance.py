@@ -8,6 +8,7 @@ whose supercover crosses only free cells is clear (the exact check still confirm
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,18 +57,20 @@ class EdgeIndex:
         nearby edge is strictly apart from it) or UNSURE (touches or nearly touches an edge)."""
         if len(a) == 0 or len(self.edges) == 0:
             return np.full(len(a), MISSES, dtype=np.int8)
-        return _classify(
-            np.ascontiguousarray(a, dtype=np.float64),
-            np.ascontiguousarray(b, dtype=np.float64),
-            self.edges,
-            self.start,
-            self.items,
-            self.x0,
-            self.y0,
-            self.size,
-            np.int64(self.nbx),
-            np.int64(self.nby),
-        )
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        b = np.ascontiguousarray(b, dtype=np.float64)
+
+        def run(sl: slice) -> np.ndarray:
+            return _classify(
+                a[sl], b[sl], self.edges, self.start, self.items, self.x0, self.y0, self.size,
+                np.int64(self.nbx), np.int64(self.nby),
+            )  # fmt: skip
+
+        if len(a) < PARALLEL_MIN:  # a thread costs more than it saves on small batches
+            return run(slice(None))
+        half = len(a) // 2
+        with ThreadPoolExecutor(2) as ex:  # numba without the GIL
+            return np.concatenate(list(ex.map(run, [slice(0, half), slice(half, None)])))
 
     def reject(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(k,) bool: segment a-b certainly crosses an edge."""
@@ -95,6 +98,7 @@ def _bucket_edges(ex0, ex1, ey0, ey1, nbx, nby):
 
 
 MISSES, CROSSES, UNSURE = 0, 1, 2
+PARALLEL_MIN = 20_000  # segments per classify call before it splits over two threads
 
 
 @njit(cache=True, nogil=True)

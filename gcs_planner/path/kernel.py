@@ -129,7 +129,7 @@ def _h(mode, v, cols_p, hr, hc, delta):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _sift_down(hk, hv, i, n, lk, lv):
+def heap_sift_down(hk, hv, i, n, lk, lv):
     """Place (lk, lv) at slot i of the binary heap hk/hv[:n], moving smaller children up."""
     while True:
         c = 2 * i + 1
@@ -147,7 +147,7 @@ def _sift_down(hk, hv, i, n, lk, lv):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _push(hk, hv, n, key, v):
+def heap_push(hk, hv, n, key, v):
     """Add (key, v) to the heap hk/hv[:n] (room assumed); returns the new size."""
     j = n
     while j > 0:
@@ -229,7 +229,7 @@ def search(
             g[v] = src_cost[i]
             pred[v] = -1
             key = src_cost[i] + hweight * _h(hmode, v, cols_p, hr, hc, hdelta)
-            n = _push(hk, hv, n, key, np.int32(v))
+            n = heap_push(hk, hv, n, key, np.int32(v))
     expanded = 0
     while n > 0 and (remaining > 0 or n_tgt == 0):
         # pop
@@ -237,7 +237,7 @@ def search(
         v = np.int64(hv[0])
         n -= 1
         if n > 0:
-            _sift_down(hk, hv, 0, n, hk[n], hv[n])
+            heap_sift_down(hk, hv, 0, n, hk[n], hv[n])
         if state[v] == closed_s:
             continue
         if key > max_cost:
@@ -289,7 +289,7 @@ def search(
                 key = nd + hweight * _h(hmode, w, cols_p, hr, hc, hdelta) if hmode != 0 else nd
                 if n == cap:
                     n = _compact(hk, hv, n, state, g, open_s, hmode, cols_p, hr, hc, hdelta, hweight)
-                n = _push(hk, hv, n, key, np.int32(w))
+                n = heap_push(hk, hv, n, key, np.int32(w))
     return best, best_cell, expanded
 
 
@@ -308,7 +308,7 @@ def _compact(hk, hv, n, state, g, open_s, hmode, cols_p, hr, hc, hdelta, hweight
         hv[m] = hv[i]
         m += 1
     for start in range(m // 2 - 1, -1, -1):
-        _sift_down(hk, hv, start, m, hk[start], hv[start])
+        heap_sift_down(hk, hv, start, m, hk[start], hv[start])
     return m
 
 

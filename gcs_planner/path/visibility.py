@@ -11,16 +11,17 @@ planner and as the reference the grid planner is measured against.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 from numba import njit
-from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 
 from gcs_planner.path.clearance import Clearance
+from gcs_planner.path.kernel import heap_push, heap_sift_down
 
 # Corners are pushed this far into free space, so that legs along a polygon edge do not touch it;
 # 3 cm rather than 1 mm also covers the inflated polygons' chords, which lie up to ~2.6 cm inside
@@ -91,19 +92,33 @@ def _tangent(c: Corners, idx: np.ndarray, other: np.ndarray) -> np.ndarray:
     return s1 * s2 >= -1e-12
 
 
-@njit(cache=True, nogil=True)
-def _bitangent_pairs(at, prv, nxt, other, self_pairs):
-    """Pairs (i, j) (i < j when `self_pairs`, else i corner, j other point) tangent at their corners.
-
-    Two passes (count, fill) so the output is exact-size; O(V^2) flops, no O(V^2) memory.
-    """
+def _bitangent_pairs(
+    at: np.ndarray, prv: np.ndarray, nxt: np.ndarray, other: np.ndarray, self_pairs: bool, workers: int = 2
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j) (i < j when `self_pairs`, else i corner, j other point) tangent at their corners;
+    corner ranges split over threads with equal work (the kernel is numba without the GIL)."""
     nv = at.shape[0]
+    if workers < 2 or nv < 2000:
+        return _bitangent_range(at, prv, nxt, other, self_pairs, 0, nv)
+    # self pairs: row i costs nv - i, so the halves of the triangle split at nv (1 - 1 / sqrt 2)
+    cut = int(nv * (1.0 - 2.0**-0.5)) if self_pairs else nv // 2
+    with ThreadPoolExecutor(2) as ex:
+        parts = list(
+            ex.map(lambda r: _bitangent_range(at, prv, nxt, other, self_pairs, *r), [(0, cut), (cut, nv)])
+        )
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+@njit(cache=True, nogil=True)
+def _bitangent_range(at, prv, nxt, other, self_pairs, i0, i1):
+    """The pairs of corners i0 <= i < i1. Two passes (count, fill) so the output is exact-size;
+    O(V^2) flops, no O(V^2) memory."""
     no = other.shape[0]
     out_i = np.empty(0, dtype=np.int64)
     out_j = np.empty(0, dtype=np.int64)
     for rep in range(2):
         cnt = 0
-        for i in range(nv):
+        for i in range(i0, i1):
             ax = at[i, 0]
             ay = at[i, 1]
             px = prv[i, 0] - ax
@@ -208,8 +223,68 @@ def shortest_paths(vg: VisibilityGraph, points: np.ndarray) -> VisibilityPaths:
     w.append(np.maximum(np.hypot(*(pts[iu[vis]] - pts[ju[vis]]).T), 1e-12))
     n = v + m
     g = sp.coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
-    dist, pred = dijkstra(g, directed=False, indices=v + np.arange(m), return_predecessors=True)
+    dist, pred = dijkstra_many(g.maximum(g.T).tocsr(), v + np.arange(m))
     d = dist[:, v:]
     same = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) == 0
     d[same] = 0.0
     return VisibilityPaths(pts, d, pred, np.vstack([c.xy, pts]))
+
+
+def dijkstra_many(g: sp.csr_matrix, sources: np.ndarray, workers: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """(dist, pred) from each source over the symmetric CSR graph `g` (pred -1 at the source and
+    where unreachable). numba without the GIL, sources split over threads: scipy's dijkstra holds
+    the GIL and was half of the visibility planner's time at 2 km."""
+    n = g.shape[0]
+    src = np.ascontiguousarray(sources, dtype=np.int64)
+    dist = np.empty((len(src), n))
+    pred = np.empty((len(src), n), dtype=np.int32)
+    indptr = np.ascontiguousarray(g.indptr, dtype=np.int64)
+    indices = np.ascontiguousarray(g.indices, dtype=np.int64)
+    data = np.ascontiguousarray(g.data, dtype=np.float64)
+    parts = np.array_split(np.arange(len(src)), max(1, min(workers, len(src))))
+
+    def run(rows: np.ndarray) -> None:
+        if len(rows):
+            a, b = int(rows[0]), int(rows[-1]) + 1
+            _sssp(indptr, indices, data, src[a:b], dist[a:b], pred[a:b])
+
+    if len(parts) > 1:
+        with ThreadPoolExecutor(len(parts)) as ex:
+            list(ex.map(run, parts))
+    else:
+        run(parts[0])
+    return dist, pred
+
+
+@njit(cache=True, nogil=True)
+def _sssp(indptr, indices, data, sources, dist, pred):
+    n = indptr.shape[0] - 1
+    cap = indices.shape[0] + 2
+    hk = np.empty(cap, dtype=np.float64)
+    hv = np.empty(cap, dtype=np.int32)
+    done = np.zeros(n, dtype=np.bool_)
+    for q in range(sources.shape[0]):
+        d = dist[q]
+        p = pred[q]
+        d[:] = np.inf
+        p[:] = -1
+        done[:] = False
+        s = sources[q]
+        d[s] = 0.0
+        size = heap_push(hk, hv, 0, 0.0, np.int32(s))
+        while size > 0:
+            key = hk[0]
+            u = np.int64(hv[0])
+            size -= 1
+            if size > 0:
+                heap_sift_down(hk, hv, 0, size, hk[size], hv[size])
+            if done[u]:
+                continue
+            done[u] = True
+            for e in range(indptr[u], indptr[u + 1]):
+                w = indices[e]
+                nd = key + data[e]
+                if nd < d[w]:
+                    d[w] = nd
+                    p[w] = np.int32(u)
+                    size = heap_push(hk, hv, size, nd, np.int32(w))

@@ -73,7 +73,7 @@ def _plan_with_pick(
         return plan, {}
     radii = default_radii(scene, scene.mission.search_radius_m, PLAN_SWEEP_STEPS)
     weights = PLAN_WEIGHTS if sweep_weight else (options.d_weight,)
-    if options.path_planner == "grid" and cache.legs is not None:
+    if options.path_planner == "grid":
         cands = screen(scene, grid, plan, options, radii, weights, cache)
         best = cands[choose(cands, pick, max_coverage_loss)]
         if (best.radius_m, best.d_weight) != (plan.search_radius_m, plan.d_weight):

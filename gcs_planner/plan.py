@@ -28,7 +28,7 @@ from gcs_planner.coverage.relocate import (
 )
 from gcs_planner.errors import PlanningError
 from gcs_planner.grid import Grid
-from gcs_planner.path.legs import Legs, compute_legs
+from gcs_planner.path.legs import LegCache, Legs, compute_legs
 from gcs_planner.route import Route, RouteOptions, solve_route
 from gcs_planner.scene import Scene
 
@@ -53,7 +53,7 @@ class PlanCache:
     """What repeated plans of one scene share: legs by point pair, distance fields, reachability."""
 
     def __init__(self) -> None:
-        self.legs = _new_leg_cache()
+        self.legs = LegCache()
         self.fields = FieldCache()
         self.reachable: np.ndarray | None = None
         self._routes: dict[bytes, Route] = {}
@@ -70,14 +70,6 @@ class PlanCache:
         if got is None:
             got = self._routes[key] = solve_route(dist, 0, finish, options, initial)
         return got
-
-
-def _new_leg_cache() -> object | None:
-    try:
-        from gcs_planner.path.legs import LegCache
-    except ImportError:
-        return None
-    return LegCache()
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,9 +216,7 @@ def plan_route(
 def _legs(scene: Scene, grid: Grid, visit: np.ndarray, planner: PathPlanner, cache: PlanCache) -> Legs:
     points, _finish, first = node_points(scene, visit)
     try:
-        if cache.legs is not None:
-            return compute_legs(scene, grid, points, planner, cache=cache.legs)  # type: ignore[call-arg]
-        return compute_legs(scene, grid, points, planner)
+        return compute_legs(scene, grid, points, planner, cache=cache.legs)
     except PlanningError as exc:
         bad = [int(i) for i in getattr(exc, "unreachable", [])]
         if not bad:

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gcs_planner.coverage.relocate import reachable_mask
+from gcs_planner.coverage.relocate import candidates, reachable_mask
+from gcs_planner.errors import PlanningError
 from gcs_planner.grid import Grid
 from gcs_planner.path.legs import connect, prepared
 from gcs_planner.scene import Scene
@@ -49,7 +50,9 @@ def reachability_problems(scene: Scene, grid: Grid) -> list[str]:
         if reach is None:
             reach = reachable_mask(grid, scene.start)
         limit = 2.0 * float(scene.radii[i])
-        if not _any_within(grid, reach, scene.points[i], limit):
+        try:  # the Coverage Planner's own search, at its widest
+            candidates(grid, reach, scene.points[i], limit, limit, cp.name)
+        except PlanningError:
             problems.append(
                 f"{who}: checkpoint is under an obstacle with no reachable free point within {limit:g} m, "
                 "so no photo can cover any of its target circle; move it, shrink the obstacle or lower "
@@ -59,16 +62,3 @@ def reachability_problems(scene: Scene, grid: Grid) -> list[str]:
 
 
 ENCLOSED = "enclosed by obstacles or the boundary: no path from the start"
-
-
-def _any_within(grid: Grid, reach: np.ndarray, xy: np.ndarray, radius: float) -> bool:
-    rows, cols = grid.shape
-    r, c = grid.cells(xy)[0]
-    span = int(np.ceil(radius / grid.cell_m)) + 1
-    r0, r1 = max(0, r - span), min(rows, r + span + 1)
-    c0, c1 = max(0, c - span), min(cols, c + span + 1)
-    rr, cc = np.nonzero(reach[r0:r1, c0:c1])
-    if len(rr) == 0:
-        return False
-    centres = grid.centers(np.column_stack([rr + r0, cc + c0]))
-    return bool((np.hypot(*(centres - xy).T) <= radius + 1e-9).any())

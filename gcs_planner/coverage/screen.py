@@ -47,8 +47,6 @@ def screen(
     cache: PlanCache,
 ) -> list[Candidate]:
     """Every (R, w) on `base`'s visiting order; candidates carry no plan."""
-    if cache.legs is None:
-        raise RuntimeError("screening needs the grid planner's leg cache")
     nodes = node_order(base)
     first = 1 if scene.finish_is_start else 2
     relocated = np.asarray(scene.unreachable)
@@ -61,7 +59,7 @@ def screen(
                 if not relocate_pass(scene, grid, nodes, first, visit, cands, float(w), cache.fields):
                     break
             points = node_points(scene, visit)[0]
-            legs = pair_lengths(scene, grid, points[nodes[:-1]], points[nodes[1:]], cache.legs)  # type: ignore[arg-type]
+            legs = pair_lengths(scene, grid, points[nodes[:-1]], points[nodes[1:]], cache.legs)
             offset = np.hypot(*(visit - scene.points).T)
             loss = np.where(relocated, coverage_loss_pct(scene.radii, offset), 0.0)
             rows.append((float(r), float(w), float(legs.sum()), float(loss.mean()), float(loss.max()), None))

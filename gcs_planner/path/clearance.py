@@ -35,14 +35,20 @@ class EdgeIndex:
     @classmethod
     def build(cls, rings: list[np.ndarray]) -> EdgeIndex:
         segs = [np.hstack([r[:-1], r[1:]]) for r in rings if len(r) > 1]
-        edges = np.ascontiguousarray(np.vstack(segs) if segs else np.zeros((0, 4)), dtype=np.float64)
+        return cls.from_edges(np.vstack(segs) if segs else np.zeros((0, 4)))
+
+    @classmethod
+    def from_edges(cls, edges: np.ndarray, size: float | None = None) -> EdgeIndex:
+        """Edges (e, 4) in buckets of `size` m (default: about two edges a bucket on average)."""
+        edges = np.ascontiguousarray(edges, dtype=np.float64).reshape(-1, 4)
         if len(edges) == 0:
             return cls(edges, np.zeros(2, dtype=np.int64), np.zeros(0, dtype=np.int64), 0.0, 0.0, 1.0, 1, 1)
         x0 = float(min(edges[:, 0].min(), edges[:, 2].min())) - 1.0
         y0 = float(min(edges[:, 1].min(), edges[:, 3].min())) - 1.0
         x1 = float(max(edges[:, 0].max(), edges[:, 2].max())) + 1.0
         y1 = float(max(edges[:, 1].max(), edges[:, 3].max())) + 1.0
-        size = max(1.0, math.sqrt((x1 - x0) * (y1 - y0) / max(len(edges), 1)) * 2.0)
+        if size is None:
+            size = max(1.0, math.sqrt((x1 - x0) * (y1 - y0) / max(len(edges), 1)) * 2.0)
         nbx = int((x1 - x0) / size) + 1
         nby = int((y1 - y0) / size) + 1
         ex0 = ((np.minimum(edges[:, 0], edges[:, 2]) - x0) / size).astype(np.int64)

@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from gcs_planner.grid import Grid
-from gcs_planner.path.clearance import Clearance
+from gcs_planner.path.clearance import Clearance, EdgeIndex
 from gcs_planner.path.kernel import PAD, PaddedGrid, reverse
 
 EPS_M = 1e-3  # the clearance a band centre and an exact move keep from every ring edge
@@ -31,13 +31,8 @@ def refine(pg: PaddedGrid, grid: Grid, clear: Clearance) -> np.ndarray:
     if clear.edge_index is None or len(clear.edge_index.edges) == 0:
         return np.zeros(0, dtype=np.int64)
     cell = grid.cell_m
-    edges = _split(clear.edge_index.edges, BUCKET_CELLS * cell)
-    x0 = float(min(edges[:, 0].min(), edges[:, 2].min())) - cell
-    y0 = float(min(edges[:, 1].min(), edges[:, 3].min())) - cell
-    size = BUCKET_CELLS * cell
-    nbx = int((max(edges[:, 0].max(), edges[:, 2].max()) - x0) / size) + 2
-    nby = int((max(edges[:, 1].max(), edges[:, 3].max()) - y0) / size) + 2
-    start, items = _buckets(edges, x0, y0, size, nbx, nby)
+    index = EdgeIndex.from_edges(_split(clear.edge_index.edges, BUCKET_CELLS * cell), BUCKET_CELLS * cell)
+    edges = index.edges
     _rows, cols = grid.shape
     near = _near_cells(edges, grid.blocked, grid.x0, grid.y0, cell, (math.sqrt(0.5) + 0.01) * cell, EPS_M)
     rc = np.column_stack([near // cols, near % cols])
@@ -52,8 +47,8 @@ def refine(pg: PaddedGrid, grid: Grid, clear: Clearance) -> np.ndarray:
     gy0 = grid.y0 + (0.5 - PAD) * cell
     _add_moves(
         pg.flat, pg.mm, is_band, np.ascontiguousarray(band), pg.off, pg.s1, pg.s2, rev,
-        np.int64(pg.cols_p), gx0, gy0, cell, edges, start, items, x0, y0, size,
-        np.int64(nbx), np.int64(nby), EPS_M,
+        np.int64(pg.cols_p), gx0, gy0, cell, edges, index.start, index.items, index.x0, index.y0,
+        index.size, np.int64(index.nbx), np.int64(index.nby), EPS_M,
     )  # fmt: skip
     return band
 
@@ -69,32 +64,6 @@ def _split(edges: np.ndarray, max_len: float) -> np.ndarray:
     e = edges[idx]
     d = e[:, 2:] - e[:, :2]
     return np.ascontiguousarray(np.hstack([e[:, :2] + d * t0[:, None], e[:, :2] + d * t1[:, None]]))
-
-
-@njit(cache=True)
-def _buckets(edges, x0, y0, size, nbx, nby):
-    """CSR of the edges by bucket (every bucket an edge's box touches)."""
-    ne = edges.shape[0]
-    cnt = np.zeros(nbx * nby + 1, dtype=np.int64)
-    for p in range(2):
-        if p == 1:
-            start = np.cumsum(cnt)
-            items = np.empty(start[-1], dtype=np.int64)
-            fill = start[:-1].copy()
-        for e in range(ne):
-            bx0 = int((min(edges[e, 0], edges[e, 2]) - x0) / size)
-            bx1 = int((max(edges[e, 0], edges[e, 2]) - x0) / size)
-            by0 = int((min(edges[e, 1], edges[e, 3]) - y0) / size)
-            by1 = int((max(edges[e, 1], edges[e, 3]) - y0) / size)
-            for by in range(by0, by1 + 1):
-                for bx in range(bx0, bx1 + 1):
-                    b = by * nbx + bx
-                    if p == 0:
-                        cnt[b + 1] += 1
-                    else:
-                        items[fill[b]] = e
-                        fill[b] += 1
-    return start, items
 
 
 @njit(cache=True, inline="always")

@@ -388,10 +388,6 @@ def run(
     return best, best_cell, int(expanded)
 
 
-def flat_blocked(blocked: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(blocked, dtype=np.bool_).ravel()
-
-
 def gauge16(dr: np.ndarray, dc: np.ndarray) -> np.ndarray:
     """The 16-connected free-space cost of a (dr, dc) displacement (the H_16 heuristic, vectorised)."""
     a = np.maximum(np.abs(dr), np.abs(dc))

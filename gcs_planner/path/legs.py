@@ -205,7 +205,7 @@ def compute_legs(
     entries: list[tuple[bool, float, np.ndarray | None] | None] = []
     for i, j in zip(iu.tolist(), ju.tolist(), strict=True):
         ka, kb = keys[i], keys[j]
-        entries.append(pairs_cache.get((ka, kb) if ka <= kb else (kb, ka)))
+        entries.append(pairs_cache.get(_pair_key(ka, kb)))
     miss = np.array([e is None for e in entries], dtype=bool)
     if cache is not None:
         cache.hits += int((~miss).sum())
@@ -243,7 +243,7 @@ def compute_legs(
                 if poly is None:
                     continue
                 ka, kb = keys[i], keys[j]
-                key = (ka, kb) if ka <= kb else (kb, ka)
+                key = _pair_key(ka, kb)
                 length = lengths.get(key)
                 if length is None:
                     length = lengths[key] = polyline_length(poly)
@@ -256,7 +256,7 @@ def compute_legs(
         for k in mi:
             i, j = int(iu[k]), int(ju[k])
             ka, kb = keys[i], keys[j]
-            key = (ka, kb) if ka <= kb else (kb, ka)
+            key = _pair_key(ka, kb)
             if straight_u[k]:
                 pairs_cache[key] = (True, float(eucl[i, j]), None)
             elif planner == "grid":
@@ -286,6 +286,11 @@ def compute_legs(
     return Legs(points=pts, dist=closed, straight=straight, grid_dist=raw_dist, _paths=paths, _via=via)
 
 
+def _pair_key(ka: bytes, kb: bytes) -> tuple[bytes, bytes]:
+    """A pair's cache key: its two points' coordinates in canonical order."""
+    return (ka, kb) if ka <= kb else (kb, ka)
+
+
 def pair_lengths(scene: Scene, grid: Grid, a: np.ndarray, b: np.ndarray, cache: LegCache) -> np.ndarray:
     """Grid-planner leg lengths a[k] -> b[k] (inf where unreachable) without the all-pairs matrix.
 
@@ -307,7 +312,7 @@ def pair_lengths(scene: Scene, grid: Grid, a: np.ndarray, b: np.ndarray, cache: 
         if i == j:
             out[k] = 0.0
             continue
-        key = (keys[i], keys[j]) if keys[i] <= keys[j] else (keys[j], keys[i])
+        key = _pair_key(keys[i], keys[j])
         if key not in cache.pairs and free[i] and free[j]:
             todo[key] = (i, j)
     if todo:
@@ -323,13 +328,13 @@ def pair_lengths(scene: Scene, grid: Grid, a: np.ndarray, b: np.ndarray, cache: 
             rj = np.array([p[1] for p in rest])
             found = _grid_legs(grid, prep, cache, pts, keys, ri, rj, "astar", None)
             for i, j, res in zip(ri.tolist(), rj.tolist(), found, strict=True):
-                key = (keys[i], keys[j]) if keys[i] <= keys[j] else (keys[j], keys[i])
+                key = _pair_key(keys[i], keys[j])
                 cache.pairs[key] = res
         cache.misses += len(todo)
     for k, (i, j) in enumerate(zip(ia.tolist(), ib.tolist(), strict=True)):
         if i == j:
             continue
-        key = (keys[i], keys[j]) if keys[i] <= keys[j] else (keys[j], keys[i])
+        key = _pair_key(keys[i], keys[j])
         got = cache.pairs.get(key)
         if got is None:
             continue  # an end inside an obstacle

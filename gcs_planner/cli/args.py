@@ -51,7 +51,7 @@ def plan_options(opts: dict[str, Any]):
 
 def mission_options(
     hold_s: float,
-    acceptance_radius_m: float,
+    acceptance_radius_m: float | None,
     end: str,
     camera: str,
     gimbal_pitch_deg: float | None,

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from gcs_planner.cli.app import app, reports_errors
+from gcs_planner.cli.app import SITL_TARGETS, app, reports_errors
 from gcs_planner.cli.args import mission_from_args, plan_from_args
 from gcs_planner.cli.options import FIELD_VALUES, MISSION_BUILD, PLANNING, with_options
 from gcs_planner.errors import OptionError
@@ -22,7 +22,12 @@ ConnectOpt = Annotated[
     typer.Option("--connect", help="MAVSDK URL, e.g. udpin://0.0.0.0:14540, tcpout://127.0.0.1:5760."),
 ]
 SitlOpt = Annotated[
-    bool, typer.Option("--sitl", help="Fly on the bundled simulated vehicle (implies --start).")
+    str | None,
+    typer.Option(
+        "--sitl",
+        help="Fly on a simulated vehicle (implies --start): alone, the bundled one; px4 or ardupilot, "
+        "a real SITL build found through PX4_SITL_DIR or ARDUPILOT_SITL_BIN (+ ARDUPILOT_PARM).",
+    ),
 ]
 OutOpt = Annotated[
     Path | None,
@@ -48,7 +53,10 @@ ArmTimeoutOpt = Annotated[
     float, typer.Option("--arm-timeout-s", help="Keep retrying arming (pre-arm checks) this long, s.")
 ]
 NoLiveOpt = Annotated[bool, typer.Option("--no-live", help="Plain line output instead of the live panel.")]
-SpeedupOpt = Annotated[float, typer.Option("--speedup", help="--sitl: simulation speed-up.")]
+SpeedupOpt = Annotated[
+    float | None,
+    typer.Option("--speedup", help="--sitl: simulation speed-up (default: bundled 20, px4 4, ardupilot 10)."),
+]
 ForceAutopilotOpt = Annotated[
     str | None,
     typer.Option(
@@ -77,13 +85,17 @@ def summarize(planned: Any, waypoints: int) -> dict[str, Any]:
     return {k: s[k] for k in keep if k in s}
 
 
+def _record_prefix(sitl: str | None) -> str:
+    return {None: "upload", "bundled": "sitl"}.get(sitl, f"sitl-{sitl}")
+
+
 @app.command()
 @reports_errors
 @with_options(PLANNING, MISSION_BUILD, FIELD_VALUES)
 def upload(
     source: SourceArg,
     connect: ConnectOpt = None,
-    sitl: SitlOpt = False,
+    sitl: SitlOpt = None,
     output: OutOpt = None,
     start: StartOpt = False,
     on_abort: AbortOpt = "rtl",
@@ -92,17 +104,21 @@ def upload(
     ready_timeout_s: ReadyTimeoutOpt = 120.0,
     arm_timeout_s: ArmTimeoutOpt = 90.0,
     no_live: NoLiveOpt = False,
-    speedup: SpeedupOpt = 20.0,
+    speedup: SpeedupOpt = None,
     autopilot: ForceAutopilotOpt = None,
     **opts: Any,
 ) -> None:
     """Upload a planned field (or a .plan/.waypoints) to a vehicle, verify it, and optionally fly it."""
     from gcs_planner.mission import load_mission_file
     from gcs_planner.vehicle.home_check import check_tolerance
-    from gcs_planner.vehicle.upload import UploadJob, run_sitl_upload, run_upload
+    from gcs_planner.vehicle.upload import UploadJob, run_real_sitl_upload, run_sitl_upload, run_upload
 
-    if (connect is None) == (not sitl):
-        raise OptionError("pass exactly one of --connect URL or --sitl")
+    if (connect is None) == (sitl is None):
+        raise OptionError("pass exactly one of --connect URL or --sitl [px4|ardupilot]")
+    if sitl is not None and sitl not in SITL_TARGETS:
+        raise OptionError(f"--sitl: {sitl!r} is not one of px4, ardupilot (or nothing: the bundled vehicle)")
+    if sitl in ("px4", "ardupilot") and autopilot is not None and autopilot != sitl:
+        raise OptionError(f"--autopilot {autopilot} contradicts --sitl {sitl}")
     if on_abort not in ("rtl", "hold", "land"):
         raise OptionError(f"--on-abort: {on_abort!r} is not one of rtl, hold, land")
     if autopilot is not None and autopilot not in ("px4", "ardupilot"):
@@ -111,7 +127,7 @@ def upload(
         ("--connect-timeout-s", connect_timeout_s),
         ("--ready-timeout-s", ready_timeout_s),
         ("--arm-timeout-s", arm_timeout_s),
-        ("--speedup", speedup),
+        ("--speedup", 1.0 if speedup is None else speedup),
     ):
         if not (math.isfinite(value) and value > 0):
             raise OptionError(f"{name}: must be positive, got {value}")
@@ -122,8 +138,8 @@ def upload(
     job = UploadJob(
         source=source,
         url=connect or "",
-        out_dir=output or Path("out") / f"{'sitl' if sitl else 'upload'}-{source.stem}",
-        start=start or sitl,
+        out_dir=output or Path("out") / f"{_record_prefix(sitl)}-{source.stem}",
+        start=start or sitl is not None,
         on_abort=on_abort,
         home_tolerance_m=home_tolerance_m,
         connect_timeout_s=connect_timeout_s,
@@ -131,11 +147,13 @@ def upload(
         arm_timeout_s=arm_timeout_s,
         live=not no_live,
         forced=autopilot,
-        speedup=speedup if sitl else 1.0,
+        speedup=(speedup or 20.0) if sitl == "bundled" else 1.0,
         echo=typer.echo,
     )
     if suffix in (".geojson", ".json"):
-        job.mission_options = mission_from_args(opts, autopilot or "px4")
+        job.mission_options = mission_from_args(
+            opts, autopilot or (sitl if sitl in ("px4", "ardupilot") else "px4")
+        )
         typer.echo(f"planning {source} ...")
         planned = plan_from_args(source, opts)
         job.route = planned.route
@@ -151,7 +169,9 @@ def upload(
     elif suffix != ".waypoints":
         raise OptionError(f"{source.name}: upload takes a field .geojson, a .plan or a .waypoints")
     typer.echo(f"record directory: {job.out_dir}")
-    if sitl:
+    if sitl in ("px4", "ardupilot"):
+        result = run_real_sitl_upload(job, sitl, speedup)
+    elif sitl == "bundled":
         personality = autopilot or (job.loaded.dialect if job.loaded is not None else None)
         personality = personality or ("ardupilot" if suffix == ".waypoints" else "px4")
         result = run_sitl_upload(job, personality)

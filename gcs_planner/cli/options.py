@@ -59,7 +59,13 @@ AutopilotOpt = Annotated[str, typer.Option("--autopilot", help="Mission dialect:
 HoldOpt = Annotated[
     float, typer.Option("--hold-s", help="Stop at each checkpoint this long for the photo, s.")
 ]
-AcceptOpt = Annotated[float, typer.Option("--acceptance-radius-m", help="Waypoint acceptance radius, m.")]
+AcceptOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--acceptance-radius-m",
+        help="Waypoint acceptance radius, m (default: the vehicle's; ArduCopter always uses WPNAV_RADIUS).",
+    ),
+]
 EndOpt = Annotated[
     str,
     typer.Option("--end", help="At the finish: auto (rtl on a closed tour, else land), rtl, land or loiter."),
@@ -89,7 +95,7 @@ WEIGHT = (_opt("d_weight", WeightOpt, None),)
 AUTOPILOT = (_opt("autopilot", AutopilotOpt, "px4"),)
 MISSION_BUILD = (
     _opt("hold_s", HoldOpt, 2.0),
-    _opt("acceptance_radius_m", AcceptOpt, 2.0),
+    _opt("acceptance_radius_m", AcceptOpt, None),
     _opt("end", EndOpt, "auto"),
     _opt("camera", CameraOpt, "none"),
     _opt("gimbal_pitch_deg", GimbalOpt, None),

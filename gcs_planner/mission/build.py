@@ -20,13 +20,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from gcs_planner.mission.fence import simplified_zones
+from gcs_planner.mission.fence import fit_fence
 from gcs_planner.mission.items import (
     CMD_DO_CHANGE_SPEED,
     CMD_DO_DIGICAM_CONTROL,
     CMD_DO_GIMBAL_MANAGER_PITCHYAW,
     CMD_DO_MOUNT_CONTROL,
     CMD_IMAGE_START_CAPTURE,
+    CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+    CMD_NAV_FENCE_CIRCLE_INCLUSION,
     CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
     CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     CMD_NAV_LAND,
@@ -35,13 +37,16 @@ from gcs_planner.mission.items import (
     CMD_NAV_RETURN_TO_LAUNCH,
     CMD_NAV_TAKEOFF,
     CMD_NAV_WAYPOINT,
+    DEFAULT_ACCEPTANCE_M,
     FRAME_GLOBAL,
     FRAME_GLOBAL_RELATIVE_ALT,
     FRAME_MISSION,
     MISSION_TYPE_FENCE,
     MISSION_TYPE_RALLY,
     Dialect,
+    FenceCircle,
     FencePolygon,
+    FenceZone,
     Mission,
     MissionItem,
     MissionOptions,
@@ -61,6 +66,9 @@ def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) 
     ardu = autopilot == "ardupilot"
     yaw = 0.0 if ardu else NAN
     alt = route.altitude_m
+    hold = waypoint_hold_s(options, autopilot)
+    # ArduCopter stores no acceptance radius (it uses WPNAV_RADIUS): write what it keeps, 0
+    accept = 0.0 if ardu else (options.acceptance_radius_m or DEFAULT_ACCEPTANCE_M)
     home = (route.home_lat, route.home_lon)
     raw: list[dict[str, float | int]] = []
 
@@ -98,14 +106,14 @@ def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) 
             continue
         if visit:
             v = route.visits[route.visit_at[i]]  # the photo point itself, not a rounded copy
-            nav(CMD_NAV_WAYPOINT, v.lat, v.lon, alt, options.hold_s, options.acceptance_radius_m, 0.0, yaw)
+            nav(CMD_NAV_WAYPOINT, v.lat, v.lon, alt, hold, accept, 0.0, yaw)
             if options.camera == "photo":
                 if ardu:
                     do(CMD_DO_DIGICAM_CONTROL, x=1.0)  # param5 shoot = 1
                 else:
                     do(CMD_IMAGE_START_CAPTURE, 0.0, 0.0, 1.0, 0.0)  # all cameras, 1 image
         else:
-            nav(CMD_NAV_WAYPOINT, lat, lon, alt, 0.0, options.acceptance_radius_m, 0.0, yaw)
+            nav(CMD_NAV_WAYPOINT, lat, lon, alt, 0.0, accept, 0.0, yaw)
 
     finish = route.path[last]
     if end == "rtl":
@@ -119,16 +127,16 @@ def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) 
         MissionItem(seq=seq, current=1 if seq == 0 else 0, autocontinue=1, **fields)  # type: ignore[arg-type]
         for seq, fields in enumerate(raw)
     )
-    fence: tuple[FencePolygon, ...] = ()
+    fence: tuple[FenceZone, ...] = ()
+    omitted: tuple[str, ...] = ()
     if options.fence:
-        polygons = []
-        if route.boundary is not None:
-            polygons.append(FencePolygon(True, tuple(route.boundary)))
-        zones = simplified_zones(route.obstacles, route.path, (route.home_lat, route.home_lon))
-        polygons.extend(FencePolygon(False, tuple(ring)) for ring in zones)
-        fence = tuple(polygons)
-        for polygon in fence:
-            if len(polygon.vertices) < 3:
+        plan = fit_fence(
+            route.boundary, route.obstacles, route.obstacle_names, route.path,
+            (route.home_lat, route.home_lon), autopilot,
+        )  # fmt: skip
+        fence, omitted = plan.zones, plan.omitted
+        for zone in fence:
+            if isinstance(zone, FencePolygon) and len(zone.vertices) < 3:
                 raise ValueError("a fence polygon needs at least 3 distinct vertices")
     return Mission(
         items=items,
@@ -138,7 +146,31 @@ def build_mission(route: GeoRoute, options: MissionOptions, autopilot: Dialect) 
         home_amsl_m=route.home_amsl_m,
         cruise_speed_m_s=route.speed_m_s,
         fence=fence,
+        fence_omitted=omitted,
     )
+
+
+def waypoint_hold_s(options: MissionOptions, autopilot: Dialect) -> float:
+    """The hold each checkpoint gets: ArduCopter keeps whole seconds, so a fraction is rounded up
+    (a photo stop is never shorter than asked for)."""
+    return float(math.ceil(options.hold_s)) if autopilot == "ardupilot" else options.hold_s
+
+
+def dialect_notes(options: MissionOptions, autopilot: Dialect) -> list[str]:
+    """What the autopilot will do differently from the options, for a warning line each."""
+    notes = []
+    if autopilot == "ardupilot":
+        hold = waypoint_hold_s(options, autopilot)
+        if hold != options.hold_s:
+            notes.append(
+                f"--hold-s {options.hold_s:g}: ArduCopter holds whole seconds, so each stop is {hold:g} s"
+            )
+        if options.acceptance_radius_m is not None:
+            notes.append(
+                f"--acceptance-radius-m {options.acceptance_radius_m:g}: ArduCopter ignores a waypoint's "
+                "acceptance radius (its WPNAV_RADIUS parameter decides); 'reached' is judged against that"
+            )
+    return notes
 
 
 def mission_items_fence(mission: Mission) -> tuple[MissionItem, ...]:
@@ -147,13 +179,21 @@ def mission_items_fence(mission: Mission) -> tuple[MissionItem, ...]:
     current/autocontinue as MAVSDK's .plan importer sets them (first current, autocontinue 0).
     """
     items: list[dict[str, Any]] = []
-    for polygon in mission.fence:
+    for zone in mission.fence:
+        if isinstance(zone, FenceCircle):
+            continue
         command = CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
-        if not polygon.inclusion:
+        if not zone.inclusion:
             command = CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
-        for lat, lon in polygon.vertices:
+        for lat, lon in zone.vertices:
             items.append(
-                dict(frame=FRAME_GLOBAL, command=command, param1=float(len(polygon.vertices)), x=lat, y=lon)
+                dict(frame=FRAME_GLOBAL, command=command, param1=float(len(zone.vertices)), x=lat, y=lon)
+            )
+    for zone in mission.fence:  # circles after the polygons, as MAVSDK's .plan importer orders them
+        if isinstance(zone, FenceCircle):
+            command = CMD_NAV_FENCE_CIRCLE_INCLUSION if zone.inclusion else CMD_NAV_FENCE_CIRCLE_EXCLUSION
+            items.append(
+                dict(frame=FRAME_GLOBAL, command=command, param1=zone.radius_m, x=zone.lat, y=zone.lon)
             )
     return tuple(
         MissionItem(seq=seq, current=int(seq == 0), autocontinue=0, mission_type=MISSION_TYPE_FENCE, **f)

@@ -1,45 +1,232 @@
-"""Geofence exclusion zones small enough for an autopilot's fence store, and never smaller.
+"""The geofence: the boundary as the inclusion zone, every obstacle inside an exclusion zone, in
+no more items than the vehicle's fence store holds.
 
-Round obstacles come with dozens of vertices and autopilots keep a few hundred fence points at
-most. Each zone is grown by t and simplified (Douglas-Peucker) with tolerance t: the result
-contains the raw obstacle and stays within ~t of it. t is a quarter of the zone's clearance to the
-planned path (at most 2 m), so a simplified zone can never reach the route the tool checked.
+Stores, measured on the real stacks (ArduCopter 4.7.0-dev, PX4 main 2025-07 SIH): PX4 keeps 64
+fence items in all (a polygon vertex or a circle is one item; 65 is refused with NO_SPACE);
+ArduCopter keeps 70 items and 560 bytes, 4 + sum(2 + 8 n) over polygons + 13 per circle + 1
+(562 and more are refused; exactly 561 hangs the vehicle, so the budget ends at 560).
+
+Each obstacle part gets the cheapest zone that contains it and keeps its distance from the
+planned path (a circle, a rotated rectangle, the grown and simplified polygon, the polygon
+itself): at least `FENCE_CLEARANCE_M`, or half the obstacle's own clearance where the path passes
+closer. When the fence is still too large, neighbouring zones are merged under one covering zone
+that keeps off the path too; what then still does not fit is left out, the zones nearest the path
+kept first, and named in `FencePlan.omitted` (the planner's route avoids those obstacles all the
+same; the fence is the vehicle's own backstop).
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from gcs_planner.field.frame import Frame
+from gcs_planner.mission.items import Dialect, FenceCircle, FencePolygon, FenceZone
 
 LatLon = tuple[float, float]
-MAX_TOLERANCE_M = 2.0
+FENCE_CLEARANCE_M = 1.0  # a zone keeps this far from the path (less only where the obstacle does)
+MAX_TOLERANCE_M = 2.0  # simplification tolerance cap for a coarsened polygon
+GROW_M = 0.05  # zones are grown this much so that lat/lon quantisation (1e-7 deg) never cuts in
+CONTAIN_TOL_M = 0.02  # a zone "contains" its obstacle within this (quantised field vertices)
 
 
-def simplified_zones(
-    rings: tuple[tuple[LatLon, ...], ...], path: tuple[LatLon, ...], home: LatLon
-) -> tuple[tuple[LatLon, ...], ...]:
-    """Each exclusion ring replaced by a coarser ring that contains it and keeps clear of `path`."""
-    frame = Frame(home[0], home[1], 0.0)
-    path_xy = frame.xy(np.array([p[0] for p in path]), np.array([p[1] for p in path]))
-    line = LineString(path_xy) if len(path_xy) > 1 else Point(path_xy[0])
-    out = []
-    for ring in rings:
-        xy = frame.xy(np.array([p[0] for p in ring]), np.array([p[1] for p in ring]))
-        poly = Polygon(xy)
-        t = min(MAX_TOLERANCE_M, float(line.distance(poly)) / 4.0)
-        if len(ring) <= 8 or t < 0.05 or not poly.is_valid:
-            out.append(ring)
-            continue
+@dataclass(frozen=True)
+class FenceStore:
+    """What one autopilot's fence store takes."""
+
+    max_items: int
+    max_bytes: int | None = None  # ArduCopter's storage formula (see the module docstring)
+
+
+STORES: dict[Dialect, FenceStore] = {"px4": FenceStore(64), "ardupilot": FenceStore(70, 560)}
+
+
+def fence_cost(zones: Sequence[FenceZone]) -> tuple[int, int]:
+    """(items, ArduCopter storage bytes) of a fence."""
+    items = sum(len(z.vertices) if isinstance(z, FencePolygon) else 1 for z in zones)
+    size = 4 + sum(2 + 8 * len(z.vertices) if isinstance(z, FencePolygon) else 13 for z in zones) + 1
+    return items, size
+
+
+def fits(zones: Sequence[FenceZone], dialect: Dialect) -> bool:
+    store = STORES[dialect]
+    items, size = fence_cost(zones)
+    return items <= store.max_items and (store.max_bytes is None or size <= store.max_bytes)
+
+
+@dataclass(frozen=True)
+class FencePlan:
+    zones: tuple[FenceZone, ...]  # polygons first, then circles (the order .plan files keep)
+    omitted: tuple[str, ...] = ()  # obstacles left out because the store is full
+
+
+@dataclass
+class _Zone:
+    shape: BaseGeometry  # ENU: a Polygon, or a circle as Point.buffer (for distances only)
+    circle: tuple[float, float, float] | None  # (x, y, r) when the zone is a circle
+    members: list[int]  # obstacle part indices it contains
+    gap_m: float  # its distance from the path
+
+    def cost(self) -> tuple[int, int]:
+        if self.circle is not None:
+            return 1, 13
+        n = len(self.shape.exterior.coords) - 1
+        return n, 2 + 8 * n
+
+
+def _largest_polygon(geom: BaseGeometry) -> Polygon:
+    """A repaired ring's polygon (the field check already refused rings that fall apart)."""
+    if isinstance(geom, Polygon):
+        return geom
+    polys = [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon)]
+    return max(polys, key=lambda g: g.area) if polys else Polygon()
+
+
+def _circle_zone(geom: BaseGeometry) -> tuple[float, float, float]:
+    c = shapely.minimum_bounding_circle(geom)
+    centre = c.centroid
+    r = math.sqrt(c.area / math.pi) if c.area > 0 else 0.0
+    far = max(Point(centre.x, centre.y).hausdorff_distance(geom), r)  # polygon approx of the circle
+    return float(centre.x), float(centre.y), far + GROW_M
+
+
+def _candidates(poly: Polygon, line: BaseGeometry, need: float) -> list[_Zone]:
+    """Zones containing `poly` that keep `need` off the path, cheapest first (the raw one last)."""
+    out: list[_Zone] = []
+    x, y, r = _circle_zone(poly)
+    gap = float(line.distance(Point(x, y))) - r
+    if gap >= need:
+        out.append(_Zone(Point(x, y).buffer(r, quad_segs=32), (x, y, r), [], gap))
+    rect = poly.minimum_rotated_rectangle.buffer(GROW_M, join_style="mitre")
+    if isinstance(rect, Polygon) and len(rect.exterior.coords) == 5 and rect.distance(line) >= need:
+        out.append(_Zone(rect, None, [], float(rect.distance(line))))
+    t = min(MAX_TOLERANCE_M, float(line.distance(poly)) / 4.0)
+    if len(poly.exterior.coords) > 9 and t >= 0.05:
         coarse = poly.buffer(1.05 * t, quad_segs=8).simplify(t, preserve_topology=True)
-        if not isinstance(coarse, Polygon) or not coarse.contains(poly) or coarse.intersects(line):
-            out.append(ring)
-            continue
-        coords = np.asarray(coarse.exterior.coords)[:-1]
-        if len(coords) >= len(ring):
-            out.append(ring)
-            continue
-        latlon = frame.latlon(coords)
-        out.append(tuple((float(a), float(b)) for a, b in latlon))
-    return tuple(out)
+        if isinstance(coarse, Polygon) and coarse.buffer(CONTAIN_TOL_M).contains(poly):
+            coarse = shapely.Polygon(coarse.exterior)
+            if coarse.distance(line) >= need:
+                out.append(_Zone(coarse, None, [], float(coarse.distance(line))))
+    raw = shapely.Polygon(poly.exterior)
+    out.append(_Zone(raw, None, [], float(raw.distance(line))))
+    return sorted(out, key=lambda z: z.cost())
+
+
+def _merged(a: _Zone, b: _Zone, parts: list[Polygon], line: BaseGeometry, need: float) -> _Zone | None:
+    """The cheapest zone covering both zones' obstacles that keeps `need` off the path."""
+    members = a.members + b.members
+    union = shapely.union_all([parts[i] for i in members])
+    best: _Zone | None = None
+    x, y, r = _circle_zone(union)
+    gap = float(line.distance(Point(x, y))) - r
+    if gap >= need:
+        best = _Zone(Point(x, y).buffer(r, quad_segs=32), (x, y, r), members, gap)
+    else:
+        rect = union.minimum_rotated_rectangle.buffer(GROW_M, join_style="mitre")
+        if isinstance(rect, Polygon) and len(rect.exterior.coords) == 5 and rect.distance(line) >= need:
+            best = _Zone(rect, None, members, float(rect.distance(line)))
+    return best
+
+
+def _total(zones: list[_Zone], fixed: tuple[int, int]) -> tuple[int, int]:
+    items, size = fixed
+    for z in zones:
+        i, s = z.cost()
+        items, size = items + i, size + s
+    return items, size
+
+
+def _over(cost: tuple[int, int], store: FenceStore) -> bool:
+    return cost[0] > store.max_items or (store.max_bytes is not None and cost[1] > store.max_bytes)
+
+
+def fit_fence(
+    boundary: Sequence[LatLon] | None,
+    obstacles: Sequence[Sequence[LatLon]],
+    names: Sequence[str],
+    path: Sequence[LatLon],
+    home: LatLon,
+    dialect: Dialect,
+) -> FencePlan:
+    """The fence for `dialect`'s store: the boundary exactly, each obstacle part in a zone."""
+    store = STORES[dialect]
+    frame = Frame(home[0], home[1], 0.0)
+
+    def xy(ring: Sequence[LatLon]) -> np.ndarray:
+        arr = np.asarray(ring, dtype=float)
+        return frame.xy(arr[:, 0], arr[:, 1])
+
+    path_xy = xy(path)
+    line = LineString(path_xy) if len(path_xy) > 1 else Point(path_xy[0])
+    head: list[FenceZone] = [FencePolygon(True, tuple(boundary))] if boundary is not None else []
+    fixed = fence_cost(head) if head else (0, 5)
+    parts = [_largest_polygon(shapely.make_valid(Polygon(xy(ring)))) for ring in obstacles]
+    zones: list[_Zone] = []
+    for i, poly in enumerate(parts):
+        need = min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line)))
+        zone = _candidates(poly, line, need)[0]
+        zone.members = [i]
+        zones.append(zone)
+    # merge neighbours while the fence is too large and a merge saves items
+    while _over(_total(zones, fixed), store) and len(zones) > 1:
+        best: tuple[int, int, int, _Zone] | None = None
+        centres = np.array([[z.shape.centroid.x, z.shape.centroid.y] for z in zones])
+        for a in range(len(zones)):
+            near = np.argsort(np.hypot(*(centres - centres[a]).T))[1:6]
+            for b in near.tolist():
+                need = min(FENCE_CLEARANCE_M, min(zones[a].gap_m, zones[b].gap_m))
+                m = _merged(zones[a], zones[b], parts, line, need)
+                if m is None:
+                    continue
+                saved = zones[a].cost()[0] + zones[b].cost()[0] - m.cost()[0]
+                if saved > 0 and (best is None or saved > best[0]):
+                    best = (saved, a, b, m)
+        if best is None:
+            break
+        _, a, b, m = best
+        zones = [z for k, z in enumerate(zones) if k not in (a, b)] + [m]
+    omitted: list[str] = []
+    if _over(_total(zones, fixed), store):
+        zones.sort(key=lambda z: z.gap_m)  # nearest the path first: those are kept
+        while zones and _over(_total(zones, fixed), store):
+            dropped = zones.pop()
+            omitted += [names[i] for i in dropped.members]
+    polygons: list[FenceZone] = []
+    circles: list[FenceZone] = []
+    for z in sorted(zones, key=lambda z: min(z.members)):
+        if z.circle is not None:
+            cx, cy, r = z.circle
+            lat, lon = frame.latlon(np.array([[cx, cy]]))[0]
+            circles.append(FenceCircle(False, float(lat), float(lon), r))
+        else:
+            ring = np.asarray(z.shape.exterior.coords)[:-1]
+            polygons.append(FencePolygon(False, tuple((float(a), float(b)) for a, b in frame.latlon(ring))))
+    if head and not fits(head, dialect):
+        items, size = fence_cost(head)
+        raise FenceTooLarge(
+            f"the boundary alone needs {items} fence items ({size} bytes); {dialect} stores "
+            f"{store.max_items}" + (f" and {store.max_bytes} bytes" if store.max_bytes else "")
+        )
+    return FencePlan(tuple(head + polygons + circles), tuple(sorted(set(omitted))))
+
+
+class FenceTooLarge(ValueError):
+    """The boundary polygon alone is larger than the vehicle's fence store."""
+
+
+def zone_ring(zone: FenceZone, sides: int = 64) -> tuple[LatLon, ...]:
+    """A zone as an open lat/lon ring; a circle as the `sides`-gon around it (it contains the
+    circle, so a path clear of the ring is clear of the circle)."""
+    if isinstance(zone, FencePolygon):
+        return zone.vertices
+    frame = Frame(zone.lat, zone.lon, 0.0)
+    r = zone.radius_m / math.cos(math.pi / sides)
+    ang = np.linspace(0, 2 * math.pi, sides, endpoint=False)
+    ring = frame.latlon(np.column_stack([r * np.cos(ang), r * np.sin(ang)]))
+    return tuple((float(a), float(b)) for a, b in ring)

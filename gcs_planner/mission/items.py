@@ -42,6 +42,8 @@ CMD_DO_GIMBAL_MANAGER_PITCHYAW = 1000
 CMD_IMAGE_START_CAPTURE = 2000
 CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
 CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
+CMD_NAV_FENCE_CIRCLE_INCLUSION = 5003
+CMD_NAV_FENCE_CIRCLE_EXCLUSION = 5004
 CMD_NAV_RALLY_POINT = 5100
 
 # MAV_MISSION_TYPE
@@ -165,6 +167,24 @@ class FencePolygon:
 
 
 @dataclass(frozen=True)
+class FenceCircle:
+    """An inclusion or exclusion circle: centre (lat, lon), radius in m (float32 on the wire)."""
+
+    inclusion: bool
+    lat: float
+    lon: float
+    radius_m: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lat", quantize_deg(self.lat))
+        object.__setattr__(self, "lon", quantize_deg(self.lon))
+        object.__setattr__(self, "radius_m", f32(self.radius_m))
+
+
+FenceZone = FencePolygon | FenceCircle
+
+
+@dataclass(frozen=True)
 class RallyPoint:
     lat: float
     lon: float
@@ -186,8 +206,9 @@ class Mission:
     home_lon: float
     home_amsl_m: float
     cruise_speed_m_s: float
-    fence: tuple[FencePolygon, ...] = field(default_factory=tuple)
+    fence: tuple[FenceZone, ...] = field(default_factory=tuple)  # polygons first, then circles
     rally: tuple[RallyPoint, ...] = field(default_factory=tuple)
+    fence_omitted: tuple[str, ...] = ()  # obstacles left out of a full fence store (by name)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "home_lat", quantize_deg(self.home_lat))
@@ -201,6 +222,7 @@ class Mission:
         return self.items[1:] if self.dialect == "ardupilot" else self.items
 
 
+DEFAULT_ACCEPTANCE_M = 2.0  # what PX4 missions carry when no radius is asked for (= NAV_ACC_RAD)
 EndAction = Literal["auto", "rtl", "land", "loiter"]
 CameraAction = Literal["none", "photo"]
 
@@ -210,7 +232,7 @@ class MissionOptions:
     """How the route becomes mission items; validated here so the CLI reports bad values."""
 
     hold_s: float = 2.0  # stop at each checkpoint this long for the photo
-    acceptance_radius_m: float = 2.0
+    acceptance_radius_m: float | None = None  # None: the vehicle's own (PX4 gets 2 m written)
     end: EndAction = "auto"  # rtl when the route ends at home, else land at the finish
     camera: CameraAction = "none"
     gimbal_pitch_deg: float | None = None  # set once after takeoff (-90 = straight down)
@@ -220,8 +242,9 @@ class MissionOptions:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.hold_s) and 0 <= self.hold_s <= 3600):
             raise OptionError(f"hold time must be between 0 and 3600 s, got {self.hold_s}")
-        if not (math.isfinite(self.acceptance_radius_m) and 0 < self.acceptance_radius_m <= 100):
-            raise OptionError(f"acceptance radius must be > 0 and <= 100 m, got {self.acceptance_radius_m}")
+        radius = self.acceptance_radius_m
+        if radius is not None and not (math.isfinite(radius) and 0 < radius <= 100):
+            raise OptionError(f"acceptance radius must be > 0 and <= 100 m, got {radius}")
         if self.end not in ("auto", "rtl", "land", "loiter"):
             raise OptionError(f"end action must be auto, rtl, land or loiter, got {self.end!r}")
         if self.camera not in ("none", "photo"):

@@ -29,7 +29,9 @@ from gcs_planner.mission.items import (
     FRAME_GLOBAL_RELATIVE_ALT,
     FRAME_MISSION,
     Dialect,
+    FenceCircle,
     FencePolygon,
+    FenceZone,
     Mission,
     MissionItem,
     RallyPoint,
@@ -68,8 +70,17 @@ def write_plan(mission: Mission) -> str:
             "polygons": [
                 {"version": 1, "inclusion": p.inclusion, "polygon": [[lat, lon] for lat, lon in p.vertices]}
                 for p in mission.fence
+                if isinstance(p, FencePolygon)
             ],
-            "circles": [],
+            "circles": [
+                {
+                    "version": 1,
+                    "inclusion": c.inclusion,
+                    "circle": {"center": [c.lat, c.lon], "radius": _num(c.radius_m)},
+                }
+                for c in mission.fence
+                if isinstance(c, FenceCircle)
+            ],
         },
         "rallyPoints": {"version": 2, "points": [[p.lat, p.lon, _num(p.alt_m)] for p in mission.rally]},
     }
@@ -203,10 +214,8 @@ def _read_item(raw: Any, n: int, seq: int) -> MissionItem:
     )
 
 
-def _read_fence(fence: dict[str, Any]) -> tuple[FencePolygon, ...]:
+def _read_fence(fence: dict[str, Any]) -> tuple[FenceZone, ...]:
     _version(fence, "version", 2, "geoFence")
-    if fence.get("circles"):
-        raise MissionFileError("geoFence circles are not supported (polygons only)")
     polygons = fence.get("polygons", [])
     if not isinstance(polygons, list):
         raise MissionFileError("geoFence polygons must be a list")
@@ -228,6 +237,28 @@ def _read_fence(fence: dict[str, Any]) -> tuple[FencePolygon, ...]:
         if len(result.vertices) < 3:
             raise MissionFileError(f"{where} needs at least 3 vertices")
         out.append(result)
+    return tuple(out) + _read_circles(fence.get("circles", []))
+
+
+def _read_circles(circles: Any) -> tuple[FenceZone, ...]:
+    """QGroundControl's `{"circle": {"center": [lat, lon], "radius": m}, "inclusion": bool}`."""
+    if not isinstance(circles, list):
+        raise MissionFileError("geoFence circles must be a list")
+    out: list[FenceZone] = []
+    for n, c in enumerate(circles, start=1):
+        where = f"geoFence circle {n}"
+        body = c.get("circle") if isinstance(c, dict) else None
+        centre = body.get("center") if isinstance(body, dict) else None
+        radius = body.get("radius") if isinstance(body, dict) else None
+        if not (isinstance(centre, list) and len(centre) >= 2 and all(_is_number(v) for v in centre[:2])):
+            raise MissionFileError(f"{where} needs a center [lat, lon]")
+        if not (_is_number(radius) and math.isfinite(float(radius)) and float(radius) > 0):  # type: ignore[arg-type]
+            raise MissionFileError(f"{where} radius must be a positive number of metres, got {radius!r}")
+        inclusion = c.get("inclusion", True)
+        if not isinstance(inclusion, bool):
+            raise MissionFileError(f"{where} inclusion must be true or false")
+        _check_lat_lon(centre[0], centre[1], where)
+        out.append(FenceCircle(inclusion, float(centre[0]), float(centre[1]), float(radius)))  # type: ignore[arg-type]
     return tuple(out)
 
 

@@ -19,6 +19,7 @@ from typing import Any
 
 from gcs_planner.errors import VehicleError
 from gcs_planner.mission.items import Dialect
+from gcs_planner.plan.flight_time import PARAMS, VehicleLimits
 
 MAV_CMD_SET_MESSAGE_INTERVAL = 511
 MAV_CMD_DO_SET_MODE = 176
@@ -33,21 +34,25 @@ MAV_RESULT_NAMES = {
     6: "CANCELLED",
 }
 
-# message id -> Hz (wall clock). GLOBAL_POSITION_INT is fast because the flight report judges
-# "checkpoint reached" from the track, and at a 20x simulation speed-up 10 Hz would be 2 s apart.
-TRACK_HZ = 25.0
+# message id -> Hz. Autopilots count these per vehicle second (the SITLs per simulated second,
+# measured: at a 10x speed-up 2 Hz arrive 20 times a wall second). GLOBAL_POSITION_INT: the flight
+# report judges "checkpoint reached" from the track, 10 Hz is 0.5 m apart at 5 m/s.
+TRACK_HZ = 10.0
 ARDUPILOT_STREAMS: dict[int, float] = {
     1: 2.0,  # SYS_STATUS: health / pre-arm / battery voltage
     24: 2.0,  # GPS_RAW_INT: fix type, satellites
     33: TRACK_HZ,  # GLOBAL_POSITION_INT: the track
     42: 2.0,  # MISSION_CURRENT: without it no mission progress at all on ArduPilot
     74: 4.0,  # VFR_HUD: ground speed
+    193: 2.0,  # EKF_STATUS_REPORT: whether the EKF uses GPS (GUIDED arms only then)
     147: 1.0,  # BATTERY_STATUS
     242: 0.5,  # HOME_POSITION
     245: 2.0,  # EXTENDED_SYS_STATE: landed state
     253: 10.0,  # STATUSTEXT: event message; autopilots that treat it as such answer UNSUPPORTED
 }
-PX4_STREAMS: dict[int, float] = {33: TRACK_HZ}  # PX4 streams the rest by default
+# PX4 streams the rest by default (GLOBAL_POSITION_INT at 50 Hz: brought down to the track rate);
+# it refuses MISSION_CURRENT and EKF_STATUS_REPORT intervals (FAILED), and needs neither asked.
+PX4_STREAMS: dict[int, float] = {33: TRACK_HZ}
 
 _mavsdk_log: deque[str] = deque(maxlen=200)
 
@@ -91,6 +96,7 @@ class Vehicle:
     action: Any
     direct: Any
     geofence: Any
+    param: Any = None
     sysid: int = 1
     heartbeat: Heartbeat = field(default_factory=Heartbeat)
     tasks: list[asyncio.Task[Any]] = field(default_factory=list)
@@ -158,6 +164,7 @@ async def connect(
     from mavsdk.asyncio.plugins.geofence import GeofenceAsync
     from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync
     from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
     quiet_mavsdk_logs()
@@ -193,6 +200,7 @@ async def connect(
             action=ActionAsync(system),
             direct=MavlinkDirectAsync(system),
             geofence=GeofenceAsync(system),
+            param=ParamAsync(system),
             sysid=await system.get_system_id(),
         )
         v.spawn(_watch_heartbeat(v))
@@ -305,3 +313,24 @@ async def wait_ready(v: Vehicle, timeout_s: float, report: Callable[[str], None]
         for t in tasks:
             t.cancel()
         await asyncio.gather(*tasks, return_exceptions=True)
+
+
+async def read_limits(v: Vehicle, timeout_s: float = 5.0) -> VehicleLimits:
+    """The vehicle's own values of the flight-time model's parameters; a parameter it does not
+    answer keeps the documented default (VehicleLimits says which source each run used)."""
+    got: dict[str, float] = {}
+    for name in PARAMS[v.autopilot]:
+        for getter in (v.param.get_param_float, v.param.get_param_int):
+            try:
+                value = await asyncio.wait_for(getter(name), timeout_s)
+            except Exception:
+                continue
+            if isinstance(value, int | float) and math.isfinite(float(value)):
+                got[name] = float(value)
+                break
+    source = (
+        "vehicle"
+        if len(got) == len(PARAMS[v.autopilot])
+        else (f"vehicle ({len(got)} of {len(PARAMS[v.autopilot])}, rest defaults)" if got else "defaults")
+    )
+    return VehicleLimits(v.autopilot, got, source)

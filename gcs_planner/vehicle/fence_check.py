@@ -13,6 +13,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from gcs_planner.mission import Mission
+from gcs_planner.mission.fence import zone_ring
 from gcs_planner.vehicle.flight_report import ref_from_mission
 
 
@@ -27,9 +28,10 @@ def fence_problems(mission: Mission) -> list[str]:
     legs = shapely.linestrings([[xy[k], xy[k + 1]] for k in range(len(xy) - 1)])
     problems: list[str] = []
     for k, fence in enumerate(mission.fence):
-        if len(fence.vertices) < 3:
+        ring = zone_ring(fence)
+        if len(ring) < 3:
             continue
-        poly = Polygon(ref.xy(list(fence.vertices))).buffer(0)
+        poly = Polygon(ref.xy(list(ring))).buffer(0)
         if fence.inclusion:
             bad = ~shapely.covers(poly, legs)
             what = f"leaves inclusion fence {k + 1}"

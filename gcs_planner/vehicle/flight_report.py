@@ -18,6 +18,8 @@ import numpy as np
 from shapely.geometry import LineString, Point, Polygon
 
 from gcs_planner.field.frame import Frame
+from gcs_planner.mission.fence import zone_ring
+from gcs_planner.mission.flight_profile import flight_profile
 from gcs_planner.mission.items import (
     _GLOBAL_FRAMES,
     CMD_NAV_LAND,
@@ -28,6 +30,7 @@ from gcs_planner.mission.items import (
     Mission,
     deg_to_e7,
 )
+from gcs_planner.plan.flight_time import FlightTime, VehicleLimits, estimate
 from gcs_planner.plan.georoute import GeoRoute
 
 LatLon = tuple[float, float]
@@ -79,6 +82,7 @@ class FlightRef:
     obstacles: tuple[tuple[LatLon, ...], ...] = ()
     obstacle_names: tuple[str, ...] = ()
     returns_home: bool = True
+    planned: FlightTime | None = None  # the flight-time model's estimate for this vehicle
     frame: Frame = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -97,9 +101,8 @@ class FlightRef:
 
     @property
     def planned_time_s(self) -> float:
-        """Horizontal legs at cruise speed plus holds (climb, descent, acceleration not included)."""
-        holds = sum(n.hold_s for n in self.nav)
-        return self.planned_length_m / self.speed_m_s + holds if self.speed_m_s > 0 else math.nan
+        """Airborne time by the flight-time model (takeoff to landed), vehicle seconds."""
+        return self.planned.airborne_s if self.planned is not None else math.nan
 
 
 def _nav_points(mission: Mission) -> tuple[list[NavPoint], bool]:
@@ -122,8 +125,10 @@ def _radius(mission: Mission, seq: int, default: float) -> float:
     return default
 
 
-def ref_from_route(route: GeoRoute, mission: Mission, acceptance_radius_m: float) -> FlightRef:
-    """The reference of a freshly planned field: its visits, path, boundary and raw obstacles."""
+def ref_from_route(route: GeoRoute, mission: Mission, limits: VehicleLimits) -> FlightRef:
+    """The reference of a freshly planned field: its visits, path, boundary and raw obstacles;
+    'reached' is judged against the radius the vehicle uses (an item's own, else its parameter)."""
+    acceptance_radius_m = limits.acceptance_radius_m
     nav, rtl = _nav_points(mission)
     by_pos: dict[tuple[int, int], list[int]] = {}
     for n in nav:
@@ -159,13 +164,16 @@ def ref_from_route(route: GeoRoute, mission: Mission, acceptance_radius_m: float
         obstacles=route.obstacles,
         obstacle_names=route.obstacle_names,
         returns_home=rtl,
+        planned=estimate(flight_profile(mission, limits), limits),
     )
 
 
-def ref_from_mission(mission: Mission, acceptance_radius_m: float = 2.0) -> FlightRef:
+def ref_from_mission(mission: Mission, limits: VehicleLimits | None = None) -> FlightRef:
     """Reference of an uploaded .plan / .waypoints: checkpoints are the waypoints with a hold
     (the tool's stop points), or every waypoint when none holds; fence polygons give the
     boundary (inclusion) and obstacles (exclusion)."""
+    limits = limits or VehicleLimits(mission.dialect)
+    acceptance_radius_m = limits.acceptance_radius_m
     nav, rtl = _nav_points(mission)
     wps = [n for n in nav if mission.items[n.seq].command == CMD_NAV_WAYPOINT]
     stops = [n for n in wps if n.hold_s > 0] or wps
@@ -175,8 +183,8 @@ def ref_from_mission(mission: Mission, acceptance_radius_m: float = 2.0) -> Flig
     )
     home = (mission.home_lat, mission.home_lon)
     path = [home, *((n.lat, n.lon) for n in nav)]
-    inc = [p.vertices for p in mission.fence if p.inclusion]
-    exc = [p.vertices for p in mission.fence if not p.inclusion]
+    inc = [zone_ring(p) for p in mission.fence if p.inclusion]
+    exc = [zone_ring(p) for p in mission.fence if not p.inclusion]
     alts = [it.z for it in mission.flight_items if it.command == CMD_NAV_WAYPOINT]
     return FlightRef(
         home=(mission.home_lat, mission.home_lon, mission.home_amsl_m),
@@ -189,6 +197,7 @@ def ref_from_mission(mission: Mission, acceptance_radius_m: float = 2.0) -> Flig
         obstacles=tuple(exc),
         obstacle_names=tuple(f"fence exclusion {i + 1}" for i in range(len(exc))),
         returns_home=rtl,
+        planned=estimate(flight_profile(mission, limits), limits),
     )
 
 
@@ -207,6 +216,8 @@ class FlightOutcome:
     statustext: list[str] = field(default_factory=list)
     max_progress: tuple[int, int] = (0, 0)
     reached_reported: int = 0  # MISSION_ITEM_REACHED-based progress, for comparison only
+    landed_changes: list[tuple[float, str]] = field(default_factory=list)  # (vehicle s, landed state)
+    armed_changes: list[tuple[float, bool]] = field(default_factory=list)  # (vehicle s, armed)
 
 
 def _r(x: float, nd: int = 2) -> float | None:
@@ -264,7 +275,12 @@ def build_report(ref: FlightRef, track: Sequence[TrackPoint], outcome: FlightOut
         boundary = {"left": bool(outside > 0.1), "max_outside_m": _r(outside)}
     flown = float(np.hypot(*np.diff(air_xy, axis=0).T).sum()) if len(air_xy) > 1 else 0.0
     air_t = [p.t_s for p, a in zip(track, air, strict=True) if a]
-    flight_time = (air_t[-1] - air_t[0]) if len(air_t) > 1 else 0.0
+    flight_time = airborne_s(outcome.landed_changes)
+    if not math.isfinite(flight_time):  # no landed state reported: samples above 1 m instead
+        flight_time = (air_t[-1] - air_t[0]) if len(air_t) > 1 else 0.0
+    armed_for = armed_s(outcome.armed_changes)
+    planned_air = ref.planned.airborne_s if ref.planned is not None else math.nan
+    error = 100.0 * (planned_air - flight_time) / flight_time if flight_time > 0 else math.nan
     total_t = (track[-1].t_s - track[0].t_s) if len(track) > 1 else 0.0
     n_reached = sum(bool(c["reached"]) for c in cps)
     lost = sum(d for _s, d in outcome.link_losses)
@@ -290,15 +306,34 @@ def build_report(ref: FlightRef, track: Sequence[TrackPoint], outcome: FlightOut
         "flown_length_m": _r(flown, 1),
         "planned_length_m": _r(ref.planned_length_m, 1),
         "airborne_time_s": _r(flight_time, 1),
+        "arm_to_disarm_s": _r(armed_for, 1),
         "track_time_s": _r(total_t, 1),
-        "planned_time_s": _r(ref.planned_time_s, 1),
-        "planned_time_note": "horizontal legs at cruise speed plus holds; climb/descent excluded",
+        "planned_time_s": _r(planned_air, 1),
+        "planned_arm_to_disarm_s": _r(ref.planned.total_s if ref.planned is not None else math.nan, 1),
+        "time_error_pct": _r(error, 1),
+        "planned_time_note": "flight-time model (plan/flight_time.py): takeoff, legs, stops, corners, "
+        "RTL/land, with the vehicle's parameters; airborne = the vehicle's landed state, vehicle seconds",
         "track_samples": len(track),
         "link_lost_total_s": _r(lost, 1),
         "link_losses": [{"at_s": _r(s, 1), "for_s": _r(d, 1)} for s, d in outcome.link_losses],
         "mission_progress_max": list(outcome.max_progress),
         "statustext": outcome.statustext[-50:],
     }
+
+
+def airborne_s(changes: Sequence[tuple[float, str]]) -> float:
+    """Vehicle seconds from leaving the ground (landed state other than ON_GROUND) to the last
+    touchdown after it; NaN when the states do not show a whole flight."""
+    t_up = next((t for t, s in changes if s != "ON_GROUND" and s != "UNKNOWN" and math.isfinite(t)), math.nan)
+    t_down = next((t for t, s in reversed(changes) if s == "ON_GROUND" and math.isfinite(t)), math.nan)
+    return t_down - t_up if t_down > t_up else math.nan
+
+
+def armed_s(changes: Sequence[tuple[float, bool]]) -> float:
+    """Vehicle seconds from the first arming to the last disarming (NaN without both)."""
+    t_arm = next((t for t, a in changes if a and math.isfinite(t)), math.nan)
+    t_off = next((t for t, a in reversed(changes) if not a and math.isfinite(t)), math.nan)
+    return t_off - t_arm if t_off > t_arm else math.nan
 
 
 GAP_S = 1.0  # wall seconds without a sample: the link was lost there, do not interpolate across

@@ -1,10 +1,16 @@
 """Arm, start, watch until landed and disarmed; Ctrl-C commands the abort action and confirms it.
 
 MAVSDK-example shape: small watcher tasks write into FlightStatus / the track, the main loop only
-decides. Facts designed for (real ArduCopter 4.7 + MAVSDK 4.1, reproduced by the sim): arming is
-refused in AUTO/RTL/LAND/BRAKE, so switch to GUIDED first; pre-arm can take ~40 s after boot, so
-retry arming with the STATUSTEXT reason; mission progress needs MISSION_CURRENT (connect.py asks);
-the mode stays AUTO during the mission's RTL item, so "done" is landed + disarmed, not a mode.
+decides. The start follows what the real stacks accept (ArduCopter 4.7, PX4 SIH, measured):
+- PX4: select Mission mode, then arm: PX4 starts the mission at arming (one start, no race with
+  its preflight auto-disarm, 10 vehicle seconds).
+- ArduCopter: GUIDED, arm, then MAV_CMD_MISSION_START at once. AUTO is not armable; arming in
+  STABILIZE works without a position estimate and AUTO then refuses ("requires position"); GUIDED
+  refuses to arm until the EKF uses GPS (~40 s after boot), so the arm retry is the readiness
+  wait; an armed copter left idle disarms after DISARM_DELAY (10 vehicle seconds).
+- "Done" is landed + disarmed, not a mode: ArduCopter stays in AUTO through a mission RTL, PX4
+  switches to RTL, and after landing each reports a different item in MISSION_CURRENT.
+Times of the flight's events are vehicle (simulated) seconds, from GLOBAL_POSITION_INT.
 """
 
 from __future__ import annotations
@@ -28,8 +34,11 @@ from gcs_planner.vehicle.home_check import distance_m
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 AP_GUIDED = 4
-AP_NOT_ARMABLE = {3, 6, 7, 9, 17, 21}  # AUTO, RTL, CIRCLE, LAND, BRAKE, SMART_RTL
-# abort action -> (PX4 (main, sub), ArduCopter mode)
+PX4_MISSION = (4, 4)  # AUTO.MISSION (main, sub)
+MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_MISSION_START = 300
+# abort action -> (PX4 (main, sub), ArduCopter mode). ArduCopter "hold" is BRAKE: its LOITER is
+# a pilot-throttle mode that descends with the sticks centred at minimum throttle (measured).
 ABORT_MODES = {"rtl": ((4, 5), 6), "land": ((4, 6), 9), "hold": ((4, 3), 17)}
 ARM_WORDS = ("arm", "prearm", "preflight", "denied", "fail", "not ready")
 
@@ -99,6 +108,10 @@ class _Watch:
             self.log.track.append(p)
             self._on_position(p)
 
+    def now_s(self) -> float:
+        """The vehicle's time of its newest position (NaN before the first)."""
+        return self.log.track[-1].t_s if self.log.track else math.nan
+
     def _on_position(self, p: TrackPoint) -> None:
         s = self.s
         s.rel_alt_m, s.ground_speed_m_s = p.rel_alt_m, p.ground_speed_m_s
@@ -128,19 +141,23 @@ class _Watch:
 
     async def _progress(self) -> None:
         async for pr in self.v.mission.subscribe_mission_progress():
-            self.s.current_item, self.s.total_items = pr.current, pr.total
             o = self.log.outcome
             if pr.current > o.max_progress[0]:
                 o.max_progress = (pr.current, pr.total)
+            # after the end ArduCopter points back at item 0 (RTL) or 1 (LAND): keep the last one
+            self.s.current_item, self.s.total_items = max(pr.current, o.max_progress[0]), pr.total
 
     async def _armed(self) -> None:
         async for armed in self.v.tel.subscribe_armed():
             if armed != self.armed:
                 self.display.event(f"{'armed' if armed else 'disarmed'}")
+                self.log.outcome.armed_changes.append((self.now_s(), armed))
             self.armed = self.s.armed = armed
 
     async def _landed(self) -> None:
         async for st in self.v.tel.subscribe_landed_state():
+            if st.name != self.landed_state:
+                self.log.outcome.landed_changes.append((self.now_s(), st.name))
             self.landed_state = self.s.landed_state = st.name
             if st.name == "IN_AIR":
                 self.in_air_seen = True
@@ -189,7 +206,7 @@ def _mode_is(v: Vehicle, action: str) -> bool:
     px4, ap = ABORT_MODES[action]
     cm = v.heartbeat.custom_mode
     if v.autopilot == "ardupilot":
-        return cm == ap or (action == "hold" and cm in (4, 5))  # GUIDED/LOITER also hold position
+        return cm == ap or (action == "hold" and cm == AP_GUIDED)  # GUIDED holds position too
     return ((cm >> 16) & 0xFF, (cm >> 24) & 0xFF) == px4
 
 
@@ -209,42 +226,45 @@ async def _wait(cond: Callable[[], bool], timeout_s: float, step: float = 0.05) 
     return True
 
 
-async def _arm(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> None:
-    """GUIDED first on ArduPilot (not armable in AUTO/RTL/LAND/BRAKE); retry through pre-arm."""
-    from mavsdk.asyncio.plugins.action import ActionError
+async def _select_mode(v: Vehicle, w: _Watch, px4: tuple[int, int], ap: int, name: str) -> None:
+    """Command a mode and wait for the heartbeat to show it."""
+    res = await v.set_mode_custom(
+        MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, *(px4 if v.autopilot == "px4" else (ap,))
+    )
 
-    if v.autopilot == "ardupilot" and v.heartbeat.custom_mode in AP_NOT_ARMABLE:
-        display.event(f"switching {w.mode()} -> GUIDED to arm")
-        res = await v.set_mode_custom(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AP_GUIDED)
-        if res != 0 or not await _wait(lambda: v.heartbeat.custom_mode == AP_GUIDED, 5):
-            raise VehicleError(f"cannot switch to GUIDED for arming: {MAV_RESULT_NAMES.get(res, 'no ACK')}")
+    def shown() -> bool:
+        cm = v.heartbeat.custom_mode
+        return cm == ap if v.autopilot == "ardupilot" else ((cm >> 16) & 0xFF, (cm >> 24) & 0xFF) == px4
+
+    if res != 0 or not await _wait(shown, 5):
+        raise VehicleError(
+            f"cannot switch to {name}: {MAV_RESULT_NAMES.get(res, 'no ACK')} (mode {w.mode()})"
+        )
+
+
+async def _arm(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> None:
+    """Arm in the start mode, retrying while the vehicle's own pre-arm checks refuse (their
+    STATUSTEXT is the reason shown); PX4 starts the mission when it arms in Mission mode."""
+    if v.autopilot == "ardupilot":
+        await _select_mode(v, w, PX4_MISSION, AP_GUIDED, "GUIDED (ArduCopter arms there for a mission)")
+    else:
+        await _select_mode(v, w, PX4_MISSION, AP_GUIDED, "Mission mode")
     deadline = time.monotonic() + opts.arm_timeout_s
-    last_result, last_said = "", 0.0
+    last_said = 0.0
     while True:
-        try:
-            await v.action.arm()
+        res = await v.command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+        if res == 0:
             return
-        except ActionError as exc:
-            last_result = exc.result.name
-        h = await v.tel.health()
-        missing = [
-            n
-            for n, ok in (
-                ("armable (pre-arm checks)", h.is_armable),
-                ("global position", h.is_global_position_ok),
-                ("home", h.is_home_position_ok),
-            )
-            if not ok
-        ]
-        reason = w.arm_reason() or ", ".join(missing) or last_result
+        result = MAV_RESULT_NAMES.get(res, "no ACK")
+        reason = w.arm_reason() or result
         now = time.monotonic()
         if now > deadline:
             raise VehicleError(
-                f"vehicle did not arm within {opts.arm_timeout_s:g} s: {last_result}"
-                + (f" ({reason})" if reason != last_result else "")
+                f"vehicle did not arm within {opts.arm_timeout_s:g} s: {result}"
+                + (f" ({reason})" if reason != result else "")
             )
         if now - last_said > 5:
-            display.event(f"arming refused ({last_result}): {reason}; retrying")
+            display.event(f"arming refused ({result}): {reason}; retrying")
             last_said = now
         await asyncio.sleep(1.0)
 
@@ -267,21 +287,17 @@ async def check_at_start(w: _Watch, tolerance_m: float, wait_s: float = 5.0) -> 
 
 
 async def _arm_and_start(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> None:
-    """Arm then start at once (armed-on-ground auto-disarm is 10 s); retry if it disarmed first."""
-    from mavsdk.asyncio.plugins.mission_raw import MissionRawError
-
+    """Arm and start (see the module docstring); again if it disarmed before taking off."""
     await check_at_start(w, opts.home_tolerance_m)
     for attempt in range(3):
         await _arm(v, w, opts, display)
-        try:
-            await v.mission.start_mission()
-        except MissionRawError as exc:
-            reason = w.arm_reason() or (w.texts[-1] if w.texts else "")
-            with contextlib.suppress(Exception):
-                await v.action.disarm()
-            raise VehicleError(
-                f"vehicle refused to start the mission: {exc.result.name} {reason}".strip()
-            ) from None
+        if v.autopilot == "ardupilot":
+            res = await v.command(MAV_CMD_MISSION_START, 0.0, 0.0)
+            if res != 0:
+                reason = w.arm_reason() or (w.texts[-1] if w.texts else "")
+                await v.command(MAV_CMD_COMPONENT_ARM_DISARM, 0.0)
+                why = MAV_RESULT_NAMES.get(res, "no ACK")
+                raise VehicleError(f"vehicle refused to start the mission: {why} {reason}".strip())
         display.event("mission started")
         took_off = await _wait(lambda: w.in_air_seen or not w.armed, 30)
         if took_off and w.in_air_seen:

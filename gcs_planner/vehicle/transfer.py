@@ -2,42 +2,24 @@
 
 The rule: the vehicle never keeps a mission that differs from what the tool reports. Any failed
 transfer or mismatch clears the vehicle's mission (all types) before VehicleError is raised.
-Comparison is on what MISSION_ITEM_INT carries: seq, frame, command, autocontinue, mission_type,
-params 1-4 and z as float32 (NaN equals NaN), x/y as int32 (degE7 for global frames).
-ArduPilot's seq 0 is the vehicle's own home (it overwrites whatever was sent), so only its command
-is compared; the planned-vs-vehicle home distance is `home_check`'s job.
+A download must equal what the autopilot stores for what was sent (`stored.py`: the rewrites each
+autopilot makes, measured on the real stacks), field by field: seq, frame, command, autocontinue,
+mission_type, params 1-4 and z as float32 (NaN equals NaN), x/y as int32. ArduPilot's seq 0 is
+the vehicle's own home; the planned-vs-vehicle home distance is `home_check`'s job.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
-import math
 from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from gcs_planner.errors import VehicleError
 from gcs_planner.mission import Mission, MissionItem, mission_items_fence, mission_items_rally
 from gcs_planner.vehicle.connect import Vehicle
-
-FIELDS = (
-    "seq",
-    "frame",
-    "command",
-    "autocontinue",
-    "mission_type",
-    "param1",
-    "param2",
-    "param3",
-    "param4",
-    "x",
-    "y",
-    "z",
-)
-_FLOATS = frozenset({"param1", "param2", "param3", "param4", "z"})
+from gcs_planner.vehicle.stored import COMPARED, differences
 
 
 @dataclass
@@ -46,7 +28,7 @@ class Verification:
     mission_items: int
     fence_items: int
     rally_items: int
-    compared_fields: tuple[str, ...] = FIELDS
+    compared_fields: tuple[str, ...] = COMPARED
     home_slot: str = ""
     mismatches: list[str] = field(default_factory=list)
     error: str = ""
@@ -87,48 +69,6 @@ def to_mavsdk(items: Sequence[MissionItem]) -> list[Any]:
         )
         for it in items
     ]
-
-
-def _wire(item: MissionItem) -> dict[str, float | int]:
-    return {
-        "seq": item.seq,
-        "frame": item.frame,
-        "command": item.command,
-        "autocontinue": item.autocontinue,
-        "mission_type": item.mission_type,
-        "param1": item.param1,
-        "param2": item.param2,
-        "param3": item.param3,
-        "param4": item.param4,
-        "x": item.x_int,
-        "y": item.y_int,
-        "z": item.z,
-    }
-
-
-def _same(name: str, a: float | int, b: float | int) -> bool:
-    if name in _FLOATS:
-        fa, fb = float(np.float32(a)), float(np.float32(b))
-        return (math.isnan(fa) and math.isnan(fb)) or fa == fb
-    return int(a) == int(b)
-
-
-def compare(
-    kind: str, meant: Sequence[MissionItem], got: Sequence[Any], home_slot: bool = False
-) -> list[str]:
-    """One line per differing item field ('mission item 5: x (latitude degE7) sent 28167000, got ...')."""
-    out: list[str] = []
-    if len(got) != len(meant):
-        out.append(f"{kind}: sent {len(meant)} items, vehicle holds {len(got)}")
-    for want, have in zip(meant, got, strict=False):
-        w = _wire(want)
-        names = ("seq", "command") if home_slot and want.seq == 0 else FIELDS
-        for name in names:
-            hv = getattr(have, name)
-            if not _same(name, w[name], hv):
-                label = {"x": "x (latitude degE7)", "y": "y (longitude degE7)"}.get(name, name)
-                out.append(f"{kind} item {want.seq}: {label} sent {w[name]!r}, vehicle has {hv!r}")
-    return out
 
 
 async def clear_all(v: Vehicle) -> bool:
@@ -182,7 +122,7 @@ async def upload_once(
     ver = Verification(False, len(mission.items), len(fence), len(rally))
     ardu = v.autopilot == "ardupilot"
     ver.home_slot = (
-        "seq 0 is the vehicle's home (ArduPilot): only its command is compared" if ardu else "none"
+        "seq 0 is the vehicle's home (ArduPilot): its command and frame are compared" if ardu else "none"
     )
     step = "clearing the old mission"
 
@@ -216,15 +156,15 @@ async def upload_once(
             f"{len(rally)} rally points"
         )
         got = await do("downloading the mission for verification", v.mission.download_mission)
-        ver.mismatches = compare("mission", mission.items, got, home_slot=ardu)
+        ver.mismatches = differences("mission", mission.items, got, v.autopilot)
         if fence:
             got_fence = await do("downloading the geofence for verification", v.mission.download_geofence)
-            ver.mismatches += compare("fence", fence, got_fence)
+            ver.mismatches += differences("fence", fence, got_fence, v.autopilot)
         if rally:
             got_rally = await do(
                 "downloading the rally points for verification", v.mission.download_rallypoints
             )
-            ver.mismatches += compare("rally", rally, got_rally)
+            ver.mismatches += differences("rally", rally, got_rally, v.autopilot)
     except (Exception, asyncio.CancelledError) as exc:
         if isinstance(exc, TimeoutError):
             ver.error = f"{step}: timed out after {timeout_s:g} s"
@@ -258,55 +198,3 @@ class UploadFailed(VehicleError):
     def __init__(self, verification: Verification, message: str):
         super().__init__(message)
         self.verification = verification
-
-
-FENCE_FULL = ("TOO_MANY_MISSION_ITEMS", "NO_SPACE")
-
-
-def fence_too_big(exc: UploadFailed) -> bool:
-    return exc.verification.error.startswith("uploading the geofence") and any(
-        k in exc.verification.error for k in FENCE_FULL
-    )
-
-
-def compact_fence(mission: Mission, path: Sequence[tuple[float, float]], sides: int = 8) -> Mission | None:
-    """The mission with each many-vertex exclusion zone replaced by a `sides`-gon that contains it.
-
-    Why: vehicles store few fence vertices (the sim 256; real boards often fewer) and the planner's
-    round obstacles have 24. Exclusion zones only ever grow (the polygon circumscribes the
-    obstacle's minimum bounding circle), and a zone is kept as it was if the grown one would touch
-    the planned path. None when nothing could be reduced.
-    """
-    import dataclasses
-
-    import shapely
-    from shapely.geometry import LineString, Polygon
-
-    from gcs_planner.field.frame import Frame
-    from gcs_planner.mission import FencePolygon
-
-    frame = Frame(mission.home_lat, mission.home_lon, 0.0)
-
-    def xy(pts: Sequence[tuple[float, float]]) -> np.ndarray:
-        arr = np.asarray(pts, dtype=float)
-        return frame.xy(arr[:, 0], arr[:, 1])
-
-    route_line = LineString(xy(path)) if len(path) > 1 else None
-    out, changed = [], False
-    for poly in mission.fence:
-        if poly.inclusion or len(poly.vertices) <= sides:
-            out.append(poly)
-            continue
-        circle = shapely.minimum_bounding_circle(Polygon(xy(poly.vertices)))
-        c = circle.centroid
-        r = math.sqrt(circle.area / math.pi) if circle.area > 0 else 0.0
-        r_out = r / math.cos(math.pi / sides) * 1.001  # circumscribes the circle (tiny margin for rounding)
-        ang = np.linspace(0, 2 * math.pi, sides, endpoint=False) + math.pi / sides
-        ring = np.column_stack([c.x + r_out * np.cos(ang), c.y + r_out * np.sin(ang)])
-        if route_line is not None and route_line.intersects(Polygon(ring)):
-            out.append(poly)
-            continue
-        latlon = frame.latlon(ring)
-        out.append(FencePolygon(False, tuple((float(a), float(b)) for a, b in latlon)))
-        changed = True
-    return dataclasses.replace(mission, fence=tuple(out)) if changed else None

@@ -50,11 +50,25 @@ class UploadResult:
 
 
 def _mission_for(job: UploadJob, dialect: str) -> Any:
-    """The mission in the vehicle's dialect: built from the plan, or the loaded file checked."""
+    """The mission in the vehicle's dialect: built from the plan, or the loaded file checked;
+    what the autopilot will do differently is said here, and what it would store differently from
+    the file (a hold cut to whole seconds) is refused before anything is sent."""
     from gcs_planner.mission import build_mission, load_mission_file
+    from gcs_planner.mission.build import dialect_notes
+    from gcs_planner.vehicle.fence_check import fence_problems
+    from gcs_planner.vehicle.stored import lossy
 
     if job.route is not None:
-        return build_mission(job.route, job.mission_options, dialect)  # type: ignore[arg-type]
+        mission = build_mission(job.route, job.mission_options, dialect)  # type: ignore[arg-type]
+        for note in dialect_notes(job.mission_options, dialect):  # type: ignore[arg-type]
+            job.echo(f"warning: {note}")
+        if mission.fence_omitted:
+            job.echo(
+                f"warning: the {dialect} fence store is full: {len(mission.fence_omitted)} obstacle(s) "
+                f"are not in the geofence ({', '.join(mission.fence_omitted)}); "
+                "the route avoids them all the same"
+            )
+        return mission
     if job.source.suffix.lower() == ".waypoints":
         mission = load_mission_file(job.source, dialect)  # type: ignore[arg-type]
     else:
@@ -68,8 +82,13 @@ def _mission_for(job: UploadJob, dialect: str) -> Any:
         raise MissionFileError(
             f"{job.source.name} has no planned home (home row / plannedHomePosition is 0, 0)"
         )
-    from gcs_planner.vehicle.fence_check import fence_problems
-
+    changed = [f"item {it.seq}: {why}" for it in mission.items for why in lossy(it, dialect)]  # type: ignore[arg-type]
+    if changed:
+        more = f" (+{len(changed) - 1} more)" if len(changed) > 1 else ""
+        raise MissionFileError(
+            f"{job.source.name}: {changed[0]}{more} by {dialect}, so the vehicle would fly something "
+            "else than the file says; nothing was uploaded"
+        )
     problems = fence_problems(mission)
     if problems:
         more = f" (+{len(problems) - 1} more)" if len(problems) > 1 else ""
@@ -85,23 +104,23 @@ def _mission_for(job: UploadJob, dialect: str) -> Any:
     return mission
 
 
-def _reference(job: UploadJob, mission: Any) -> Any:
+def _reference(job: UploadJob, mission: Any, limits: Any) -> Any:
     from gcs_planner.vehicle.flight_report import ref_from_mission, ref_from_route
 
     if job.route is not None:
-        return ref_from_route(job.route, mission, job.mission_options.acceptance_radius_m)
-    return ref_from_mission(mission)
+        return ref_from_route(job.route, mission, limits)
+    return ref_from_mission(mission, limits)
 
 
 async def run_upload(job: UploadJob) -> UploadResult:
     """The upload (and flight) sequence against `job.url`. Raises GcsError for the CLI's error line."""
-    from gcs_planner.vehicle.connect import connect, setup_rates, wait_ready
+    from gcs_planner.vehicle.connect import connect, read_limits, setup_rates, wait_ready
     from gcs_planner.vehicle.display import FlightStatus, make_display
     from gcs_planner.vehicle.flight_report import build_report, report_lines
     from gcs_planner.vehicle.fly import FlyOptions, fly_mission
     from gcs_planner.vehicle.home_check import check_home
     from gcs_planner.vehicle.record import Recorder
-    from gcs_planner.vehicle.transfer import UploadFailed, compact_fence, fence_too_big, upload_and_verify
+    from gcs_planner.vehicle.transfer import UploadFailed, upload_and_verify
 
     echo = job.echo
     rec = Recorder(job.out_dir)
@@ -115,6 +134,16 @@ async def run_upload(job: UploadJob) -> UploadResult:
         for line in await setup_rates(v):
             echo(f"warning: telemetry rate refused: {line}")
         ready = await wait_ready(v, job.ready_timeout_s, echo)
+        limits = await read_limits(v)
+        ref = _reference(job, mission, limits)
+        rec.update(
+            vehicle_limits={"source": limits.source, "params": dict(limits.params)},
+            planned_time={
+                "airborne_s": round(ref.planned.airborne_s, 1),
+                "arm_to_disarm_s": round(ref.planned.total_s, 1),
+                "phases_s": {k: round(x, 1) for k, x in ref.planned.phases.items()},
+            },
+        )
         planned_home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
         try:
             hc = check_home(
@@ -127,38 +156,20 @@ async def run_upload(job: UploadJob) -> UploadResult:
         try:
             ver = await upload_and_verify(v, mission, echo)
         except UploadFailed as exc:
-            smaller = compact_fence(mission, _reference(job, mission).path) if fence_too_big(exc) else None
-            if smaller is None:
-                rec.update(verification={"state": "failed", **exc.verification.as_dict()})
-                raise
-            n0, n1 = (sum(len(p.vertices) for p in m.fence) for m in (mission, smaller))
-            echo(
-                f"warning: the vehicle has no room for {n0} fence vertices ({exc.verification.error}); "
-                f"retrying with round exclusion zones as enclosing octagons ({n1} vertices, zones only grow)"
-            )
-            mission = smaller
-            rec.start(
-                mission,
-                url=job.url,
-                autopilot=v.autopilot,
-                source=str(job.source),
-                plan_summary=job.plan_summary,
-            )
-            rec.update(home_check=hc.as_dict(), fence_compacted={"from_vertices": n0, "to_vertices": n1})
-            try:
-                ver = await upload_and_verify(v, mission, echo)
-            except UploadFailed as exc2:
-                rec.update(verification={"state": "failed", **exc2.verification.as_dict()})
-                raise
+            rec.update(verification={"state": "failed", **exc.verification.as_dict()})
+            raise
         rec.update(verification={"state": "verified", **ver.as_dict()})
         echo(
             f"verified: the vehicle holds exactly the {ver.mission_items} mission items and "
-            f"{ver.fence_items} fence vertices sent"
+            f"{ver.fence_items} fence items sent (as {v.autopilot} stores them)"
+        )
+        echo(
+            f"planned flight: {ref.planned.airborne_s:.0f} s airborne, {ref.planned.total_s:.0f} s arm to "
+            f"disarm (vehicle seconds; {limits.source} parameters)"
         )
         if not job.start:
             echo("not started (pass --start to fly)")
             return UploadResult(0, ver.as_dict(), None, job.out_dir)
-        ref = _reference(job, mission)
         status = FlightStatus(total_items=len(mission.items))
         display = make_display(status, job.live)
         opts = FlyOptions(
@@ -182,6 +193,15 @@ async def run_upload(job: UploadJob) -> UploadResult:
         if code == 4:
             echo(f"error: flight not completed: {report['reason'] or 'vehicle did not land and disarm'}")
         return UploadResult(code, ver.as_dict(), report, job.out_dir)
+
+
+def _monitor_timeout_s(job: UploadJob, mission: Any, dialect: str) -> float:
+    """Wall seconds to watch a simulated flight before giving up: three times the model's time."""
+    from gcs_planner.plan.flight_time import VehicleLimits
+
+    ref = _reference(job, mission, VehicleLimits(dialect))  # type: ignore[arg-type]
+    planned = ref.planned.total_s if ref.planned is not None else 600.0
+    return 60.0 + 3.0 * (min(planned, 1e5) + 120.0) / job.speedup
 
 
 def free_udp_port() -> int:
@@ -208,8 +228,7 @@ def run_sitl_upload(
     )
     job.url = f"udpin://127.0.0.1:{port}"
     if job.monitor_timeout_s is None:
-        ref = _reference(job, mission)
-        job.monitor_timeout_s = 60.0 + 3.0 * (ref.planned_time_s + 120.0) / job.speedup
+        job.monitor_timeout_s = _monitor_timeout_s(job, mission, autopilot)
     job.echo(
         f"sitl: simulated {autopilot} vehicle at {home[0]:.7f}, {home[1]:.7f}, {home[2]:g} m AMSL, "
         f"speedup {job.speedup:g}, {job.url}"
@@ -224,3 +243,32 @@ def run_sitl_upload(
         from gcs_planner.mission.export import write_atomic
 
         write_atomic(job.out_dir / "sitl-events.log", events)
+
+
+def run_real_sitl_upload(job: UploadJob, kind: str, speedup: float | None = None) -> UploadResult:
+    """Start a real PX4 or ArduCopter SITL at the mission's home (sitl.real: PX4_SITL_DIR,
+    ARDUPILOT_SITL_BIN), fly the job on it, stop it by PID whatever happens; its log goes to the
+    record directory."""
+    from gcs_planner.mission.export import write_atomic
+    from sitl import real
+
+    mission = _mission_for(job, kind)
+    home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
+    try:
+        sitl = real.start(kind, home, speedup)  # type: ignore[arg-type]
+    except real.RealSitlError as exc:
+        raise VehicleError(f"--sitl {kind}: {exc}") from None
+    job.url, job.speedup = sitl.url, sitl.speedup
+    if job.monitor_timeout_s is None:
+        job.monitor_timeout_s = _monitor_timeout_s(job, mission, kind)
+    job.echo(
+        f"sitl: real {kind} SITL (instance {sitl.instance}) at {home[0]:.7f}, {home[1]:.7f}, "
+        f"{home[2]:g} m AMSL, speedup {sitl.speedup:g}, {sitl.url}"
+    )
+    try:
+        return asyncio.run(run_upload(job))
+    finally:
+        log = sitl.log_tail(400)
+        sitl.stop()
+        job.out_dir.mkdir(parents=True, exist_ok=True)
+        write_atomic(job.out_dir / "sitl.log", log + "\n")

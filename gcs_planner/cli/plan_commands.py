@@ -25,6 +25,13 @@ from gcs_planner.cli.options import (
 )
 
 
+def _echo_mission_notes(mission: Any, mopts: Any) -> None:
+    from gcs_planner.mission.build import mission_notes
+
+    for note in mission_notes(mission, mopts):
+        typer.echo(f"warning: {note}", err=True)
+
+
 def _echo_plan(field: Path, planned: Any, items: int, end: str = "auto") -> None:
     from gcs_planner.report.console import plan_line
 
@@ -57,13 +64,16 @@ def plan(
     from gcs_planner.mission.export import write_atomic
     from gcs_planner.mission.route_geojson import write_route_geojson
     from gcs_planner.report.plots import plot_route
-    from gcs_planner.report.summary_json import plan_summary
+    from gcs_planner.report.summary_json import flight_time_entry, plan_summary
 
     autopilot = opts["autopilot"]
     mopts = mission_from_args(opts, autopilot)
     planned = plan_from_args(field, opts)
     mission = build_mission(planned.route, mopts, autopilot)
+    _echo_mission_notes(mission, mopts)
     summary = plan_summary(planned.plan, planned.safety, waypoints=len(mission.items), extra=planned.choice)
+    summary["flight_time"] = flight_time_entry(mission)
+    summary["fence_omitted"] = list(mission.fence_omitted)
     texts = {
         "route.geojson": write_route_geojson(planned.route, choice=planned.choice),
         "summary.json": json.dumps(summary, indent=2) + "\n",
@@ -102,8 +112,10 @@ def export(
     autopilot = opts["autopilot"]
     mopts = mission_from_args(opts, autopilot)
     planned = plan_from_args(field, opts)
+    mission = build_mission(planned.route, mopts, autopilot)
+    _echo_mission_notes(mission, mopts)
     export_mission(planned.route, output, mopts, autopilot)
-    _echo_plan(field, planned, len(build_mission(planned.route, mopts, autopilot).items), opts["end"])
+    _echo_plan(field, planned, len(mission.items), opts["end"])
     typer.echo(f"wrote {output}")
 
 

@@ -173,6 +173,20 @@ def dialect_notes(options: MissionOptions, autopilot: Dialect) -> list[str]:
     return notes
 
 
+def mission_notes(mission: Mission, options: MissionOptions) -> list[str]:
+    """Warning lines: what the autopilot does differently from the options, and obstacles a full
+    fence store could not hold."""
+    notes = dialect_notes(options, mission.dialect)
+    omitted = mission.fence_omitted
+    if omitted:
+        shown = ", ".join(omitted[:8]) + (f" and {len(omitted) - 8} more" if len(omitted) > 8 else "")
+        notes.append(
+            f"the {mission.dialect} fence store is full: {len(omitted)} obstacle(s) are not in the "
+            f"geofence ({shown}); the route avoids them all the same"
+        )
+    return notes
+
+
 def mission_items_fence(mission: Mission) -> tuple[MissionItem, ...]:
     """FENCE-type items for upload: one per vertex, param1 = the polygon's vertex count.
 

@@ -208,7 +208,8 @@ class Mission:
     cruise_speed_m_s: float
     fence: tuple[FenceZone, ...] = field(default_factory=tuple)  # polygons first, then circles
     rally: tuple[RallyPoint, ...] = field(default_factory=tuple)
-    fence_omitted: tuple[str, ...] = ()  # obstacles left out of a full fence store (by name)
+    # obstacles left out of a full fence store (by name): a note for the reports, not in the files
+    fence_omitted: tuple[str, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "home_lat", quantize_deg(self.home_lat))

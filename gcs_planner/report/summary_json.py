@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
+from gcs_planner.mission.flight_profile import flight_profile
+from gcs_planner.mission.items import Mission
+from gcs_planner.plan.flight_time import VehicleLimits, estimate
 from gcs_planner.plan.planner import Plan
 from gcs_planner.plan.safety import SafetyReport
 
@@ -52,3 +56,17 @@ def plan_summary(
     if extra:
         out.update(extra)
     return out
+
+
+def flight_time_entry(mission: Mission) -> dict[str, Any]:
+    """summary.json's `flight_time`: the flight-time model on the dialect's default parameters
+    (`upload` reads the vehicle's own and records that estimate in upload.json)."""
+    limits = VehicleLimits(mission.dialect)
+    ft = estimate(flight_profile(mission, limits), limits)
+    return {
+        "autopilot": mission.dialect,
+        "airborne_s": round(ft.airborne_s, 1) if math.isfinite(ft.airborne_s) else None,
+        "arm_to_disarm_s": round(ft.total_s, 1) if math.isfinite(ft.total_s) else None,
+        "phases_s": {k: (round(v, 1) if math.isfinite(v) else None) for k, v in ft.phases.items()},
+        "parameters": "defaults of the dialect (the vehicle's own are read at upload)",
+    }

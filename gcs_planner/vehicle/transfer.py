@@ -90,6 +90,7 @@ def _result_name(exc: BaseException) -> str:
 
 
 TRANSIENT = ("TIMEOUT", "timed out", "PROTOCOL_ERROR", "BUSY")
+FENCE_FULL = ("TOO_MANY_MISSION_ITEMS", "NO_SPACE")
 STEP_ATTEMPTS = 4  # tries of one transfer step on a transient failure (lossy link)
 
 
@@ -111,6 +112,56 @@ async def upload_and_verify(
     raise AssertionError("unreachable")
 
 
+async def _step(
+    name: str, make: Callable[[], Awaitable[Any]], log: Callable[[str], None], timeout_s: float
+) -> Any:
+    """One protocol step, repeated on a transient failure: every step is idempotent (a clear, a
+    whole upload that replaces, a download), and on a lossy radio it is cheaper to repeat one than
+    the whole transfer."""
+    for attempt in range(1, STEP_ATTEMPTS + 1):
+        try:
+            return await asyncio.wait_for(make(), timeout_s)
+        except Exception as exc:
+            why = f"timed out after {timeout_s:g} s" if isinstance(exc, TimeoutError) else _result_name(exc)
+            if attempt == STEP_ATTEMPTS or not any(k in why for k in TRANSIENT):
+                raise
+            log(f"warning: {name}: {why}; retrying this step ({attempt + 1}/{STEP_ATTEMPTS})")
+    raise AssertionError("unreachable")
+
+
+class _Steps:
+    """The steps of one transfer, remembering which one is running (for the error line)."""
+
+    def __init__(self, log: Callable[[str], None], timeout_s: float) -> None:
+        self.log, self.timeout_s, self.name = log, timeout_s, ""
+
+    async def __call__(self, name: str, make: Callable[[], Awaitable[Any]]) -> Any:
+        self.name = name
+        return await _step(name, make, self.log, self.timeout_s)
+
+
+async def _held_differences(v: Vehicle, mission: Mission, do: _Steps) -> list[str]:
+    fence = mission_items_fence(mission)
+    rally = mission_items_rally(mission)
+    got = await do("downloading the mission for verification", v.mission.download_mission)
+    out = differences("mission", mission.items, got, v.autopilot)
+    got_fence = await do("downloading the geofence for verification", v.mission.download_geofence)
+    out += differences("fence", fence, got_fence, v.autopilot)
+    if rally:
+        got_rally = await do("downloading the rally points for verification", v.mission.download_rallypoints)
+        out += differences("rally", rally, got_rally, v.autopilot)
+    return out
+
+
+async def verify_held(
+    v: Vehicle, mission: Mission, log: Callable[[str], None] = print, timeout_s: float = 60.0
+) -> list[str]:
+    """What the vehicle holds now against `mission` (download only): one line per difference.
+    Called again right before arming, so a mission another ground station changed after the
+    upload is never flown."""
+    return await _held_differences(v, mission, _Steps(log, timeout_s))
+
+
 async def upload_once(
     v: Vehicle, mission: Mission, log: Callable[[str], None] = print, timeout_s: float = 60.0
 ) -> Verification:
@@ -120,58 +171,39 @@ async def upload_once(
     fence = mission_items_fence(mission)
     rally = mission_items_rally(mission)
     ver = Verification(False, len(mission.items), len(fence), len(rally))
-    ardu = v.autopilot == "ardupilot"
     ver.home_slot = (
-        "seq 0 is the vehicle's home (ArduPilot): its command and frame are compared" if ardu else "none"
+        "seq 0 is the vehicle's home (ArduPilot): its command and frame are compared"
+        if v.autopilot == "ardupilot"
+        else "none"
     )
-    step = "clearing the old mission"
-
-    async def do(name: str, make: Callable[[], Awaitable[Any]]) -> Any:
-        """One protocol step, repeated on a transient failure: every step is idempotent (a clear, a
-        whole upload that replaces, a download), and on a lossy radio it is cheaper to repeat one
-        than the whole transfer."""
-        nonlocal step
-        step = name
-        for attempt in range(1, STEP_ATTEMPTS + 1):
-            try:
-                return await asyncio.wait_for(make(), timeout_s)
-            except Exception as exc:
-                why = (
-                    f"timed out after {timeout_s:g} s" if isinstance(exc, TimeoutError) else _result_name(exc)
-                )
-                if attempt == STEP_ATTEMPTS or not any(k in why for k in TRANSIENT):
-                    raise
-                log(f"warning: {name}: {why}; retrying this step ({attempt + 1}/{STEP_ATTEMPTS})")
-        raise AssertionError("unreachable")
-
+    do = _Steps(log, timeout_s)
+    do.name = "clearing the old mission"
     try:
         await do("clearing the old mission", v.mission.clear_mission)
+        if not fence:  # an old fence would stay: the vehicle must hold none
+            await do("clearing the old geofence", v.geofence.clear_geofence)
         await do("uploading the mission", lambda: v.mission.upload_mission(to_mavsdk(mission.items)))
         if fence:
             await do("uploading the geofence", lambda: v.mission.upload_geofence(to_mavsdk(fence)))
         if rally:
             await do("uploading the rally points", lambda: v.mission.upload_rally_points(to_mavsdk(rally)))
         log(
-            f"uploaded {len(mission.items)} mission items, {len(fence)} fence vertices, "
+            f"uploaded {len(mission.items)} mission items, {len(fence)} fence items, "
             f"{len(rally)} rally points"
         )
-        got = await do("downloading the mission for verification", v.mission.download_mission)
-        ver.mismatches = differences("mission", mission.items, got, v.autopilot)
-        if fence:
-            got_fence = await do("downloading the geofence for verification", v.mission.download_geofence)
-            ver.mismatches += differences("fence", fence, got_fence, v.autopilot)
-        if rally:
-            got_rally = await do(
-                "downloading the rally points for verification", v.mission.download_rallypoints
-            )
-            ver.mismatches += differences("rally", rally, got_rally, v.autopilot)
+        ver.mismatches = await _held_differences(v, mission, do)
     except (Exception, asyncio.CancelledError) as exc:
         if isinstance(exc, TimeoutError):
-            ver.error = f"{step}: timed out after {timeout_s:g} s"
+            ver.error = f"{do.name}: timed out after {timeout_s:g} s"
         elif isinstance(exc, asyncio.CancelledError):
-            ver.error = f"{step}: interrupted"
+            ver.error = f"{do.name}: interrupted"
         else:
-            ver.error = f"{step}: vehicle answered {_result_name(exc)}"
+            ver.error = f"{do.name}: vehicle answered {_result_name(exc)}"
+            if do.name == "uploading the geofence" and any(k in ver.error for k in FENCE_FULL):
+                ver.error += (
+                    f" (its fence store holds fewer than the {len(fence)} items planned for "
+                    f"{v.autopilot}; pass --no-fence to fly without the geofence)"
+                )
         ver.cleared = await asyncio.shield(clear_all(v))
         if isinstance(exc, asyncio.CancelledError):
             raise

@@ -54,20 +54,14 @@ def _mission_for(job: UploadJob, dialect: str) -> Any:
     what the autopilot will do differently is said here, and what it would store differently from
     the file (a hold cut to whole seconds) is refused before anything is sent."""
     from gcs_planner.mission import build_mission, load_mission_file
-    from gcs_planner.mission.build import dialect_notes
+    from gcs_planner.mission.build import mission_notes
     from gcs_planner.vehicle.fence_check import fence_problems
     from gcs_planner.vehicle.stored import lossy
 
     if job.route is not None:
         mission = build_mission(job.route, job.mission_options, dialect)  # type: ignore[arg-type]
-        for note in dialect_notes(job.mission_options, dialect):  # type: ignore[arg-type]
+        for note in mission_notes(mission, job.mission_options):
             job.echo(f"warning: {note}")
-        if mission.fence_omitted:
-            job.echo(
-                f"warning: the {dialect} fence store is full: {len(mission.fence_omitted)} obstacle(s) "
-                f"are not in the geofence ({', '.join(mission.fence_omitted)}); "
-                "the route avoids them all the same"
-            )
         return mission
     if job.source.suffix.lower() == ".waypoints":
         mission = load_mission_file(job.source, dialect)  # type: ignore[arg-type]
@@ -120,7 +114,7 @@ async def run_upload(job: UploadJob) -> UploadResult:
     from gcs_planner.vehicle.fly import FlyOptions, fly_mission
     from gcs_planner.vehicle.home_check import check_home
     from gcs_planner.vehicle.record import Recorder
-    from gcs_planner.vehicle.transfer import UploadFailed, upload_and_verify
+    from gcs_planner.vehicle.transfer import UploadFailed, clear_all, upload_and_verify, verify_held
 
     echo = job.echo
     rec = Recorder(job.out_dir)
@@ -170,6 +164,18 @@ async def run_upload(job: UploadJob) -> UploadResult:
         if not job.start:
             echo("not started (pass --start to fly)")
             return UploadResult(0, ver.as_dict(), None, job.out_dir)
+        changed = await verify_held(v, mission, echo)
+        if changed:
+            cleared = await clear_all(v)
+            rec.update(
+                verification={"state": "changed before arming", "mismatches": changed, "cleared": cleared}
+            )
+            raise VehicleError(
+                f"the vehicle's mission changed after the upload ({changed[0]}"
+                + (f", +{len(changed) - 1} more" if len(changed) > 1 else "")
+                + "): not arming; "
+                + ("its mission was cleared" if cleared else "clearing it was NOT confirmed")
+            )
         status = FlightStatus(total_items=len(mission.items))
         display = make_display(status, job.live)
         opts = FlyOptions(

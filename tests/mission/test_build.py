@@ -53,12 +53,13 @@ def test_checkpoint_waypoints_are_the_visits(autopilot) -> None:
     for it, visit in zip(stops, route.visits, strict=True):
         assert (it.x_int, it.y_int) == (deg_to_e7(visit.lat), deg_to_e7(visit.lon))
         assert abs(it.x - visit.lat) <= 0.5e-7 + 1e-12 and abs(it.y - visit.lon) <= 0.5e-7 + 1e-12
-        assert (it.param1, it.param2, it.z) == (3.0, 1.5, 25.0)
+        # ArduCopter keeps no acceptance radius (WPNAV_RADIUS decides): the file says so
+        assert (it.param1, it.param2, it.z) == (3.0, 0.0 if autopilot == "ardupilot" else 1.5, 25.0)
         after = m.items[it.seq + 1]
         expected = mi.CMD_DO_DIGICAM_CONTROL if autopilot == "ardupilot" else mi.CMD_IMAGE_START_CAPTURE
         assert after.command == expected
     corners = [it for it in m.items if it.command == mi.CMD_NAV_WAYPOINT and it.param1 == 0]
-    assert all(it.param2 == 1.5 for it in corners if it.frame == 3)
+    assert all(it.param2 == (0.0 if autopilot == "ardupilot" else 1.5) for it in corners if it.frame == 3)
 
 
 def test_end_actions() -> None:
@@ -81,12 +82,15 @@ def test_fence_items_and_no_fence() -> None:
     route = sample_route()
     m = build_mission(route, MissionOptions(), "px4")
     assert [p.inclusion for p in m.fence] == [True, False]
-    assert len(m.fence[1].vertices) == 3  # the closed obstacle ring is opened
+    assert m.fence[0] == mi.FencePolygon(True, route.boundary)  # the boundary exactly, ring opened
+    zone = m.fence[1]  # the triangle's cheapest zone: a circle around it
+    assert isinstance(zone, mi.FenceCircle) and zone.radius_m > 0
     fence = mission_items_fence(m)
-    assert [it.command for it in fence] == [5001] * 4 + [5002] * 3
-    assert [it.param1 for it in fence] == [4.0] * 4 + [3.0] * 3
+    assert [it.command for it in fence] == [5001] * 4 + [5004]
+    assert [it.param1 for it in fence] == [4.0] * 4 + [zone.radius_m]
+    assert (fence[-1].x_int, fence[-1].y_int) == (deg_to_e7(zone.lat), deg_to_e7(zone.lon))
     assert all(it.mission_type == mi.MISSION_TYPE_FENCE for it in fence)
-    assert [it.seq for it in fence] == list(range(7))
+    assert [it.seq for it in fence] == list(range(5))
     assert build_mission(route, MissionOptions(fence=False), "px4").fence == ()
 
 

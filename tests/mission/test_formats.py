@@ -23,7 +23,8 @@ from gcs_planner.mission import (
     write_plan,
     write_waypoints,
 )
-from gcs_planner.mission.items import FencePolygon, RallyPoint, deg_to_e7, f32
+from gcs_planner.mission.build import waypoint_hold_s
+from gcs_planner.mission.items import FenceCircle, FencePolygon, RallyPoint, deg_to_e7, f32
 
 AUTOPILOTS = ["px4", "ardupilot"]
 FULL = MissionOptions(camera="photo", gimbal_pitch_deg=-60.0, hold_s=2.5)
@@ -60,8 +61,19 @@ def test_plan_layout(autopilot) -> None:
     assert [it["doJumpId"] for it in mission["items"]] == list(range(1, len(mission["items"]) + 1))
     assert all(len(it["params"]) == 7 and it["type"] == "SimpleItem" for it in mission["items"])
     assert mission["items"][0]["params"][3] is None  # NaN yaw -> null
-    assert doc["geoFence"]["version"] == 2 and doc["geoFence"]["circles"] == []
-    assert [p["inclusion"] for p in doc["geoFence"]["polygons"]] == [True, False]
+    circles = [z for z in m.fence if isinstance(z, FenceCircle)]
+    assert doc["geoFence"]["version"] == 2
+    assert doc["geoFence"]["circles"] == [
+        {
+            "version": 1,
+            "inclusion": False,
+            "circle": {"center": [c.lat, c.lon], "radius": pytest.approx(c.radius_m)},
+        }
+        for c in circles
+    ]
+    assert [p["inclusion"] for p in doc["geoFence"]["polygons"]] == [True] + [False] * (
+        len(m.fence) - 1 - len(circles)
+    )
     assert doc["rallyPoints"] == {"version": 2, "points": []}
 
 
@@ -121,6 +133,7 @@ def test_random_routes_round_trip_exactly(route, autopilot, end, camera, pitch, 
     assert read_plan(write_plan(m)) == m
     back = read_waypoints(write_waypoints(m), autopilot)
     assert back.items == m.items and back.home_lat == m.home_lat and back.home_lon == m.home_lon
+    hold = waypoint_hold_s(opts, autopilot)
     stops = [it for it in m.items if it.command == 16 and it.frame == 3 and it.param1 == f32(hold)]
     if f32(hold) > 0:
         assert [(it.x_int, it.y_int) for it in stops] == [
@@ -156,7 +169,9 @@ def _broken(change) -> str:
         (_broken(lambda d: d["mission"]["items"][3].update(autoContinue=1)), "autoContinue"),
         (_broken(lambda d: d["mission"].update(plannedHomePosition=[2.9, 101.7])), "plannedHome"),
         (_broken(lambda d: d["geoFence"]["polygons"][0].update(polygon=[[2.9, 101.7]])), "3 vertices"),
-        (_broken(lambda d: d["geoFence"].update(circles=[{"circle": {}}])), "circles"),
+        (_broken(lambda d: d["geoFence"].update(circles=[{"circle": {}}])), "circle 1 needs a center"),
+        (_broken(lambda d: d["geoFence"].update(circles=[{"circle": {"center": [2.9, 101.7], "radius": -1}}])),  # noqa: E501
+         "radius must be a positive"),
     ],
 )  # fmt: skip
 def test_malformed_plan(text, message) -> None:

@@ -10,12 +10,14 @@ from mavsdk.asyncio.plugins.mission_raw import MissionItem as RawItem
 
 from gcs_planner.errors import VehicleError
 from gcs_planner.mission import MissionOptions, build_mission
+from gcs_planner.plan.flight_time import VehicleLimits
 from gcs_planner.plan.georoute import GeoRoute, Visit
 from gcs_planner.vehicle.display import FlightStatus, LineDisplay, mode_name
 from gcs_planner.vehicle.flight_report import FlightOutcome, TrackPoint, build_report, ref_from_route
 from gcs_planner.vehicle.home_check import check_home, distance_m
 from gcs_planner.vehicle.record import Recorder
-from gcs_planner.vehicle.transfer import compare, to_mavsdk
+from gcs_planner.vehicle.stored import differences, stored
+from gcs_planner.vehicle.transfer import to_mavsdk
 
 LAT, LON = 2.8167, 101.5012
 M_LAT = 1 / 110574.0  # degrees per metre north (approx)
@@ -43,35 +45,49 @@ def route() -> GeoRoute:
     )
 
 
-def raw(items):
-    return [RawItem(**vars(r)) for r in to_mavsdk(items)]
+def raw(items, dialect):
+    """The items as the vehicle gives them back, as MAVSDK MissionRaw objects."""
+    out = []
+    for r in to_mavsdk(items):
+        w = stored(wire_of(r), dialect)
+        out.append(RawItem(**{**vars(r), **{k: (int(v) if k in INTS else float(v)) for k, v in w.items()}}))
+    return out
+
+
+INTS = {"seq", "frame", "command", "autocontinue", "mission_type", "x", "y"}
+
+
+def wire_of(r) -> dict:
+    return {k: getattr(r, k) for k in ("seq", "frame", "command", "autocontinue", "mission_type", "param1",
+                                          "param2", "param3", "param4", "x", "y", "z")}  # fmt: skip
 
 
 @pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
-def test_compare_identical_and_nan_equal(dialect):
+def test_mavsdk_downloads_compare_through_the_storage_rules(dialect):
     m = build_mission(route(), MissionOptions(), dialect)
-    assert any(math.isnan(it.param4) for it in m.items)  # takeoff yaw NaN must compare equal
-    assert compare("mission", m.items, raw(m.items), home_slot=dialect == "ardupilot") == []
+    assert any(math.isnan(it.param4) for it in m.items)  # the takeoff yaw NaN is sent
+    assert differences("mission", m.items, raw(m.items, dialect), dialect) == []
 
 
-def test_compare_names_item_and_field():
+def test_differences_name_item_and_field():
     m = build_mission(route(), MissionOptions(), "px4")
-    got = raw(m.items)
+    got = raw(m.items, "px4")
     got[3].x += 1000
     got[2].param2 = 7.0
-    out = compare("mission", m.items, got)
+    out = differences("mission", m.items, got, "px4")
     assert any("item 3: x (latitude degE7)" in line for line in out)
     assert any("item 2: param2" in line for line in out)
-    assert compare("mission", m.items, got[:-1])[0].startswith("mission: sent")
+    assert differences("mission", m.items, got[:-1], "px4")[0].startswith("mission: sent")
 
 
-def test_compare_ardupilot_home_slot_is_vehicle_owned():
+def test_ardupilot_home_slot_is_vehicle_owned():
     m = build_mission(route(), MissionOptions(), "ardupilot")
-    got = raw(m.items)
+    got = raw(m.items, "ardupilot")
     got[0].x += 5000  # the vehicle wrote its own home
-    got[0].frame = 0
-    assert compare("mission", m.items, got, home_slot=True) == []
-    assert compare("mission", m.items, got, home_slot=False)  # would be a mismatch otherwise
+    got[0].z = 12.1
+    assert differences("mission", m.items, got, "ardupilot") == []
+    got[1].x += 1  # anything else is a mismatch
+    assert differences("mission", m.items, got, "ardupilot")
 
 
 def test_home_check_refuses_with_distance():
@@ -89,7 +105,7 @@ def _track(points, alt=20.0):
 def test_report_reached_crosstrack_obstacle_boundary():
     r = route()
     m = build_mission(r, MissionOptions(), "px4")
-    ref = ref_from_route(r, m, 2.0)
+    ref = ref_from_route(r, m, VehicleLimits("px4"))
     assert [c.seq for c in ref.checkpoints] == [2, 3]  # takeoff 0, speed 1, then the two visits
     good = _track([(LAT, LON), ll(0, 25), ll(0, 49), ll(25, 50), ll(50, 50.5), ll(25, 25), (LAT, LON)])
     rep = build_report(ref, good, FlightOutcome(completed=True))

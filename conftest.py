@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-SHARED_SITL = Path(__file__).resolve().parents[1].parent / "shared" / "sitl"
+SHARED_SITL = Path(__file__).resolve().parent.parent / "shared" / "sitl"
 
 
 def pytest_configure(config) -> None:

@@ -1,0 +1,127 @@
+"""The tool against the real autopilots (PX4 SIH, ArduCopter SITL from ../shared/sitl): its own
+exports upload and verify, a mission changed behind its back is caught, and a bundled field flies
+end to end. Skipped, with the reason, where a build is absent."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mavlinkkit import RawGcs
+
+from gcs_planner.cli.args import plan_options
+from gcs_planner.cli.options import PLANNING, defaults
+from gcs_planner.mission import MissionOptions, build_mission, mission_items_fence
+from gcs_planner.plan.pipeline import plan_field
+from gcs_planner.vehicle.connect import connect, setup_rates, wait_ready
+from gcs_planner.vehicle.transfer import upload_and_verify, verify_held
+from sitl import real
+
+ROOT = Path(__file__).resolve().parents[2]
+FIG5 = ROOT / "missions" / "fig5_nine.geojson"
+KINDS = ["px4", "ardupilot"]
+VARIANTS = {
+    "default": MissionOptions(),
+    "photo+gimbal": MissionOptions(camera="photo", gimbal_pitch_deg=-90),
+    "land": MissionOptions(end="land"),
+    "loiter, no hold": MissionOptions(end="loiter", hold_s=0),
+    "hold 2.5 s, radius 3 m": MissionOptions(hold_s=2.5, acceptance_radius_m=3.0),
+}
+
+
+def _needs(kind: str) -> None:
+    why = real.available(kind)  # type: ignore[arg-type]
+    if why:
+        pytest.skip(why)
+
+
+@pytest.fixture(scope="module")
+def route():
+    return plan_field(FIG5, plan_options(defaults(PLANNING))).route
+
+
+@pytest.fixture(scope="module", params=KINDS)
+def vehicle_sitl(request, route):
+    _needs(request.param)
+    s = real.start(request.param, (route.home_lat, route.home_lon, route.home_amsl_m))
+    yield request.param, s
+    s.stop()
+
+
+async def _upload_variants(url: str, kind: str, route) -> dict[str, list[str]]:
+    out = {}
+    async with connect(url, 60.0) as v:
+        assert v.autopilot == kind
+        await setup_rates(v)
+        await wait_ready(v, 120.0, lambda _line: None)
+        for name, opts in VARIANTS.items():
+            mission = build_mission(route, opts, kind)  # type: ignore[arg-type]
+            ver = await upload_and_verify(v, mission, lambda _line: None)
+            assert ver.ok and ver.fence_items == len(mission_items_fence(mission)) > 0
+            out[name] = await verify_held(v, mission, lambda _line: None)
+    return out
+
+
+def test_the_tools_exports_verify_on_the_real_autopilot(vehicle_sitl, route):
+    kind, s = vehicle_sitl
+    held = asyncio.run(_upload_variants(s.url, kind, route))
+    assert held == {name: [] for name in VARIANTS}
+
+
+def test_a_mission_changed_behind_the_tools_back_is_caught(vehicle_sitl, route):
+    kind, s = vehicle_sitl
+    mission = build_mission(route, MissionOptions(), kind)  # type: ignore[arg-type]
+
+    async def upload() -> None:
+        async with connect(s.url, 60.0) as v:
+            await setup_rates(v)
+            await wait_ready(v, 120.0, lambda _line: None)
+            assert (await upload_and_verify(v, mission, lambda _line: None)).ok
+
+    asyncio.run(upload())
+    # another ground station writes the same mission with one waypoint 10 m higher
+    k = next(i for i, it in enumerate(mission.items) if it.command == 16 and it.param1 > 0)
+    edited = list(mission.items)
+    edited[k] = dataclasses.replace(edited[k], z=edited[k].z + 10.0)
+    raw_url = s.url.replace("udpin://", "udpin:").replace("tcpout://", "tcp:")
+    gcs = RawGcs(raw_url)
+    try:
+        assert gcs.upload(edited) == "MAV_MISSION_ACCEPTED"
+    finally:
+        gcs.close()
+
+    async def check() -> list[str]:
+        async with connect(s.url, 60.0) as v:
+            return await verify_held(v, mission, lambda _line: None)
+
+    changed = asyncio.run(check())
+    assert len(changed) == 1 and changed[0].startswith(f"mission item {k}: z expected"), changed
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_bundled_field_flies_end_to_end(kind, tmp_path):
+    """`gcs-plan upload FIELD --sitl KIND`, as a user types it: every checkpoint reached within the
+    radius the vehicle uses, no obstacle entered, landed, disarmed, the time estimate within 10 %."""
+    _needs(kind)
+    out = tmp_path / "rec"
+    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(FIG5), "--sitl", kind, "--no-live"]
+    cmd += ["-o", str(out)]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    upload = json.loads((out / "upload.json").read_text())
+    flight = json.loads((out / "flight.json").read_text())
+    assert upload["verification"]["state"] == "verified" and upload["verification"]["mismatches"] == []
+    assert upload["vehicle_limits"]["source"] == "vehicle"
+    assert flight["completed"] and flight["landed"] and flight["disarmed"]
+    assert flight["all_checkpoints_reached"] and flight["checkpoints_total"] == 8
+    for cp in flight["checkpoints"]:
+        assert cp["closest_m"] <= cp["acceptance_radius_m"] == 2.0
+    assert flight["obstacles_entered"] == [] and not flight["left_boundary"]
+    assert abs(flight["time_error_pct"]) <= 10.0, flight["time_error_pct"]
+    assert (out / "sitl.log").stat().st_size > 0

@@ -11,15 +11,17 @@ flights of synthetic and bundled missions, and reproduces them within 1.7 % (Ard
   10 m/s). Speed changes are jerk-limited: 0 -> v takes 2 sqrt(v/J) when v < A^2/J, else
   v/A + A/J (A, J: WPNAV_ACCEL, WPNAV_JERK / MPC_ACC_HOR, MPC_JERK_AUTO); a leg between two stops
   too short to reach v flies a triangular profile.
-- A checkpoint (hold > 0) is a full stop: decelerate, hold, a dwell (ArduCopter 1.0 s, PX4 1.5 s
-  measured), accelerate. ArduCopter keeps whole seconds of hold.
+- A checkpoint (hold > 0) is a full stop: decelerate, hold, a dwell (ArduCopter 1.0 s, PX4 0.8 s
+  measured), accelerate. ArduCopter keeps whole seconds of hold; PX4 counts the hold from entering
+  the acceptance radius, still braking.
 - A fly-through corner (hold 0) slows to a corner speed: ArduCopter's S-curves by turn angle (a
   measured table), PX4's own rule sqrt(A * MPC_XY_TRAJ_P * R * tan((180 - turn) / 2)), R the
   acceptance radius; both also slow so that they can stop within the next leg. ArduCopter loses
   (v - u) / A per corner; PX4 brakes early and gently, 5.5 s * (v - u) / v. PX4 passes hold-0
   waypoints inside the previous one's acceptance radius at once.
-- Takeoff: ArduCopter 6.5 s + alt / WPNAV_SPEED_UP. PX4 started as this tool starts it (mission
-  mode, then arm): 8.2 s + min(alt, MPC_LAND_ALT1) / MPC_TKO_SPEED + the rest / MPC_Z_V_AUTO_UP.
+- Takeoff: ArduCopter 6.5 s + alt / WPNAV_SPEED_UP. PX4 started as this tool starts it (Mission
+  mode, then arm) climbs from the ground at MPC_Z_V_AUTO_UP: 4.9 s + alt / MPC_Z_V_AUTO_UP
+  (measured at 25, 30 and 50 m).
 - RTL: climb to RTL_ALT (RTL_RETURN_ALT) if lower, return at RTL_SPEED or WPNAV_SPEED (PX4
   MPC_XY_CRUISE), not at the mission speed; ArduCopter loiters RTL_LOIT_TIME; descent profiles
   from the LAND_* / MPC_LAND_* parameters.
@@ -51,7 +53,7 @@ PARAMS: dict[Dialect, dict[str, float]] = {
     "px4": {
         "MPC_XY_CRUISE": 5.0, "MPC_XY_VEL_MAX": 12.0, "MPC_ACC_HOR": 3.0, "MPC_JERK_AUTO": 4.0,
         "MPC_Z_V_AUTO_UP": 3.0, "MPC_Z_V_AUTO_DN": 1.5, "MPC_LAND_SPEED": 0.7, "MPC_LAND_ALT1": 10.0,
-        "MPC_LAND_ALT2": 5.0, "MPC_LAND_ALT3": 1.0, "MPC_LAND_CRWL": 0.3, "MPC_TKO_SPEED": 1.5,
+        "MPC_LAND_ALT2": 5.0, "MPC_LAND_ALT3": 1.0, "MPC_LAND_CRWL": 0.3,
         "NAV_ACC_RAD": 2.0, "RTL_RETURN_ALT": 30.0, "RTL_LAND_DELAY": 0.0, "COM_DISARM_LAND": 2.0,
         "MPC_XY_TRAJ_P": 0.5,
     },
@@ -113,8 +115,11 @@ ARDU_CORNERS = ((0.0, 99.0), (15.0, 9.0), (20.0, 8.6), (30.0, 7.5), (40.0, 6.2),
                 (75.0, 3.7), (80.0, 3.4), (90.0, 2.9), (100.0, 2.55), (105.0, 2.4), (120.0, 1.8),
                 (135.0, 1.35), (150.0, 0.86), (165.0, 0.44), (170.0, 0.31), (180.0, 0.0))  # fmt: skip
 PX4_ARM_TO_LIFTOFF_S = 1.4
-PX4_TAKEOFF_EXTRA_S = 8.2
-PX4_STOP_DWELL_S = 1.5
+PX4_TAKEOFF_EXTRA_S = 4.9
+# Fitted on this tool's own fig5_nine flights (Mission mode, then arm; 8 stops, 2 flights): the
+# 1.5 s fitted on synthetic 200 m legs put fig5_nine 5.6 s and scenario1 (50 stops, held out) 35 s
+# too long; with 0.8 s scenario1 comes within 0.1 % (802.6 s against 802 s flown).
+PX4_STOP_DWELL_S = 0.8
 PX4_CREEP_S, PX4_CREEP_TAU_S = 0.5, 10.0  # PX4 converges slowly to its cruise speed
 PX4_END_EXTRA_S = 10.6
 PX4_LAND_EXTRA_S = 3.6
@@ -310,10 +315,7 @@ def _px4(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
         return PX4_CORNER_TIME_S / 2 * max(0.0, vp - u) / v if v > 0 else 0.0
 
     dyn = _Dyn(a, j, v_cap, corner, side, PX4_STOP_DWELL_S, None, PX4_CREEP_S)
-    low = min(p.takeoff_alt_m, g("MPC_LAND_ALT1"))
-    t_takeoff = (
-        PX4_TAKEOFF_EXTRA_S + low / g("MPC_TKO_SPEED") + (p.takeoff_alt_m - low) / g("MPC_Z_V_AUTO_UP")
-    )
+    t_takeoff = PX4_TAKEOFF_EXTRA_S + p.takeoff_alt_m / g("MPC_Z_V_AUTO_UP")
     rest = (0.0, 0.0) if p.end == "rtl" else p.end_xy
     t_wps = _waypoints_time((0.0, 0.0), wps, rest, dyn)
     last = wps[-1].xy if wps else (0.0, 0.0)

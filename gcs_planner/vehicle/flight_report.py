@@ -83,6 +83,7 @@ class FlightRef:
     obstacle_names: tuple[str, ...] = ()
     returns_home: bool = True
     planned: FlightTime | None = None  # the flight-time model's estimate for this vehicle
+    phase_seqs: tuple[int, int] = (-1, -1)  # (first waypoint, end item): where the phases change
     frame: Frame = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -116,6 +117,39 @@ def _nav_points(mission: Mission) -> tuple[list[NavPoint], bool]:
             rtl = True
             nav.append(NavPoint(it.seq, mission.home_lat, mission.home_lon, 0.0))
     return nav, rtl
+
+
+def _phase_seqs(mission: Mission) -> tuple[int, int]:
+    """Items at which the takeoff and the waypoint phases end (MISSION_CURRENT reaches them)."""
+    wps = [it.seq for it in mission.flight_items if it.command == CMD_NAV_WAYPOINT]
+    ends = [
+        it.seq
+        for it in mission.flight_items
+        if it.command in (CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_LAND, CMD_NAV_LOITER_UNLIM)
+    ]
+    return (wps[0] if wps else -1, ends[-1] if ends else -1)
+
+
+def phases_flown(
+    changes: Sequence[tuple[float, int]],
+    seqs: tuple[int, int],
+    armed: Sequence[tuple[float, bool]],
+    landed: Sequence[tuple[float, str]],
+) -> dict[str, float]:
+    """Vehicle seconds of takeoff (arm -> first waypoint current), waypoints (-> end item current)
+    and end (-> disarmed), the same split as the flight-time model's phases."""
+    first_wp, end = seqs
+    t_arm = next((t for t, a in armed if a), math.nan)
+    t_off = next((t for t, a in reversed(armed) if not a), math.nan)
+    t_wp = next((t for t, s in changes if s >= first_wp >= 0), math.nan)
+    t_end = next((t for t, s in changes if s >= end >= 0), math.nan)
+    t_down = next((t for t, s in reversed(landed) if s == "ON_GROUND"), math.nan)
+    return {
+        "takeoff": t_wp - t_arm,
+        "waypoints": t_end - t_wp,
+        "end": t_down - t_end,
+        "ground": t_off - t_down,
+    }
 
 
 def _radius(mission: Mission, seq: int, default: float) -> float:
@@ -165,6 +199,7 @@ def ref_from_route(route: GeoRoute, mission: Mission, limits: VehicleLimits) -> 
         obstacle_names=route.obstacle_names,
         returns_home=rtl,
         planned=estimate(flight_profile(mission, limits), limits),
+        phase_seqs=_phase_seqs(mission),
     )
 
 
@@ -198,6 +233,7 @@ def ref_from_mission(mission: Mission, limits: VehicleLimits | None = None) -> F
         obstacle_names=tuple(f"fence exclusion {i + 1}" for i in range(len(exc))),
         returns_home=rtl,
         planned=estimate(flight_profile(mission, limits), limits),
+        phase_seqs=_phase_seqs(mission),
     )
 
 
@@ -218,6 +254,7 @@ class FlightOutcome:
     reached_reported: int = 0  # MISSION_ITEM_REACHED-based progress, for comparison only
     landed_changes: list[tuple[float, str]] = field(default_factory=list)  # (vehicle s, landed state)
     armed_changes: list[tuple[float, bool]] = field(default_factory=list)  # (vehicle s, armed)
+    progress_changes: list[tuple[float, int]] = field(default_factory=list)  # (vehicle s, current item)
 
 
 def _r(x: float, nd: int = 2) -> float | None:
@@ -311,6 +348,13 @@ def build_report(ref: FlightRef, track: Sequence[TrackPoint], outcome: FlightOut
         "planned_time_s": _r(planned_air, 1),
         "planned_arm_to_disarm_s": _r(ref.planned.total_s if ref.planned is not None else math.nan, 1),
         "time_error_pct": _r(error, 1),
+        "phases_flown_s": {
+            k: _r(v, 1)
+            for k, v in phases_flown(
+                outcome.progress_changes, ref.phase_seqs, outcome.armed_changes, outcome.landed_changes
+            ).items()
+        },
+        "phases_planned_s": {k: _r(v, 1) for k, v in (ref.planned.phases.items() if ref.planned else [])},
         "planned_time_note": "flight-time model (plan/flight_time.py): takeoff, legs, stops, corners, "
         "RTL/land, with the vehicle's parameters; airborne = the vehicle's landed state, vehicle seconds",
         "track_samples": len(track),

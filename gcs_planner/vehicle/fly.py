@@ -144,6 +144,7 @@ class _Watch:
             o = self.log.outcome
             if pr.current > o.max_progress[0]:
                 o.max_progress = (pr.current, pr.total)
+                o.progress_changes.append((self.now_s(), pr.current))
             # after the end ArduCopter points back at item 0 (RTL) or 1 (LAND): keep the last one
             self.s.current_item, self.s.total_items = max(pr.current, o.max_progress[0]), pr.total
 

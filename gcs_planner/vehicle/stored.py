@@ -45,7 +45,6 @@ from gcs_planner.mission.items import (
 
 # Commands whose x/y/z is a position (their frame is a global frame).
 POSITIONAL = frozenset({CMD_NAV_WAYPOINT, CMD_NAV_LOITER_UNLIM, CMD_NAV_LAND, CMD_NAV_TAKEOFF})
-FENCE_COMMANDS = frozenset({5001, 5002, 5003, 5004})
 COMPARED = (
     "seq",
     "frame",
@@ -153,7 +152,7 @@ def as_wire(raw: object) -> Wire:
     out: Wire = {}
     for name in COMPARED:
         value = raw[name] if isinstance(raw, Mapping) else getattr(raw, name)
-        out[name] = float(value) if name.startswith("param") or name == "z" else int(value)
+        out[name] = float(value) if name in FLOAT_FIELDS else int(value)
     return out
 
 
@@ -181,7 +180,7 @@ def stored(sent: Wire, dialect: Dialect) -> Wire:
     if auto is not None:
         out["autocontinue"] = auto
     for name in rule.zeroed:
-        out[name] = 0.0 if name.startswith("param") or name == "z" else 0
+        out[name] = 0
     for name in rule.nan_zeroed:
         if math.isnan(float(sent[name])):
             out[name] = 0.0
@@ -212,9 +211,12 @@ def lossy(item: MissionItem, dialect: Dialect) -> list[str]:
     return out
 
 
-def same_value(a: float | int, b: float | int) -> bool:
-    """float32 equality with NaN equal to NaN; ints exactly."""
-    if isinstance(a, float) or isinstance(b, float):
+FLOAT_FIELDS = frozenset({"param1", "param2", "param3", "param4", "z"})  # float32 on the wire
+
+
+def same_value(name: str, a: float | int, b: float | int) -> bool:
+    """Equal as MISSION_ITEM_INT carries field `name`: float32 with NaN equal to NaN, else int."""
+    if name in FLOAT_FIELDS:
         fa, fb = float(f32(float(a))), float(f32(float(b)))
         return (math.isnan(fa) and math.isnan(fb)) or fa == fb
     return int(a) == int(b)
@@ -230,9 +232,9 @@ def differences(kind: str, sent: Sequence[MissionItem], got: Sequence[object], d
         want, have = stored(w, dialect), as_wire(raw)
         names = ("seq", "frame", "command", "mission_type") if is_home_slot(w, dialect) else COMPARED
         for name in names:
-            if not same_value(want[name], have[name]):
+            if not same_value(name, want[name], have[name]):
                 label = {"x": "x (latitude degE7)", "y": "y (longitude degE7)"}.get(name, name)
-                sent_note = "" if same_value(want[name], w[name]) else f" (sent {w[name]!r})"
+                sent_note = "" if same_value(name, want[name], w[name]) else f" (sent {w[name]!r})"
                 out.append(
                     f"{kind} item {item.seq}: {label} expected {want[name]!r}{sent_note}, "
                     f"vehicle has {have[name]!r}"

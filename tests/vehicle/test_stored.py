@@ -102,12 +102,12 @@ FACTS = [
 def test_storage_matches_the_real_autopilots(dialect, sent, facts):
     out = got(sent, dialect)
     for name, value in facts.items():
-        assert st.same_value(out[name], value), (name, out[name], value)
+        assert st.same_value(name, out[name], value), (name, out[name], value)
     # and nothing else moved: every field the facts do not name is what was sent
     w = st.wire(sent)
     for name in st.COMPARED:
         if name not in facts:
-            assert st.same_value(out[name], w[name]), name
+            assert st.same_value(name, out[name], w[name]), name
 
 
 def test_nan_kept_where_the_vehicle_keeps_it():
@@ -133,11 +133,37 @@ def test_every_compared_field_is_checked(dialect, mission_type):
     good = got(sent, dialect)
     assert st.differences("x", [sent], [good], dialect) == []
     for name in st.COMPARED:
-        bad = dict(good)
-        bad[name] = (bad[name] + 1) if not isinstance(bad[name], float) or math.isfinite(bad[name]) else 1.0
-        lines = st.differences("x", [sent], [bad], dialect)
-        assert len(lines) == 1 and f"item 3: {name}" in lines[0], (name, lines)
+        for step in (1, -1):  # a field a little larger or smaller than stored
+            bad = dict(good)
+            bad[name] = (bad[name] + step) if math.isfinite(bad[name]) else 1.0
+            lines = st.differences("x", [sent], [bad], dialect)
+            assert len(lines) == 1 and f"item 3: {name}" in lines[0], (name, step, lines)
     assert st.differences("x", [sent, sent], [good], dialect)[0] == "x: sent 2 items, vehicle holds 1"
+    assert st.differences("x", [sent], [good, good], dialect)[0] == "x: sent 1 items, vehicle holds 2"
+
+
+@pytest.mark.parametrize("mission_type", [1, 2])
+def test_seq_0_of_fence_and_rally_is_compared_in_full_on_ardupilot(mission_type):
+    """Only the mission's seq 0 is ArduCopter's home; a fence or rally item 0 is a plain item."""
+    sent = item(5002 if mission_type == 1 else 5100, frame=0, seq=0, mission_type=mission_type)
+    bad = dict(got(sent, "ardupilot"), x=st.wire(sent)["x"] + 37)
+    assert st.differences("fence", [sent], [bad], "ardupilot") == [
+        f"fence item 0: x (latitude degE7) expected {st.wire(sent)['x']!r}, vehicle has {bad['x']!r}"
+    ]
+
+
+def test_a_nan_the_vehicle_keeps_must_come_back_nan():
+    sent = item(22, p=(0, 0, 0, NAN), seq=0)  # PX4 keeps the takeoff's NaN yaw
+    assert st.differences("mission", [sent], [dict(got(sent, "px4"), param4=0.0)], "px4") == [
+        "mission item 0: param4 expected nan, vehicle has 0.0"
+    ]
+    assert st.differences("mission", [sent], [got(sent, "px4")], "px4") == []
+
+
+def test_a_rewritten_field_is_named_with_what_was_sent():
+    sent = item(16, p=(2, 2, 0, 0))
+    lines = st.differences("mission", [sent], [dict(got(sent, "ardupilot"), param2=2.0)], "ardupilot")
+    assert lines == ["mission item 1: param2 expected 0 (sent 2.0), vehicle has 2.0"]
 
 
 def test_only_the_hold_cut_is_lossy():
@@ -146,9 +172,15 @@ def test_only_the_hold_cut_is_lossy():
     ]
     assert st.lossy(item(16, p=(3, 2, 0, 45)), "ardupilot") == []
     assert st.lossy(item(16, p=(2.5, 2, 0, 0)), "px4") == []
+    assert st.lossy(item(16, p=(-2.5, 2, 0, 0)), "ardupilot") == [
+        "param1 -2.5 s would be stored as -2 s (whole seconds)"
+    ]
 
 
 def test_readme_quotes_the_table():
     text = README.read_text()
-    assert st.markdown_table() in text, "README's Mission files table differs from vehicle/stored.py"
+    table = st.markdown_table()
+    assert f"\n{table}\n\n" in text, "README's Mission files table differs from vehicle/stored.py"
+    for _dialect, command in st.COMMANDS:  # a row for every command a rule names
+        assert f"\n| {command} " in table, command
     assert re.search(r"\| 16 NAV_WAYPOINT \|", text)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
 from collections.abc import Callable
 from functools import wraps
 from typing import Any, TypeVar
@@ -42,6 +44,32 @@ app = typer.Typer(
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that it unwinds the same way: outputs whole or none, exit 143."""
+
+    exit_code = 128 + signal.SIGTERM
+
+
+def handle_sigterm() -> None:
+    """Make SIGTERM behave like SIGINT (the default would end the process without any cleanup)."""
+
+    def raise_terminated(_signum: int, _frame: object) -> None:
+        raise Terminated
+
+    with contextlib.suppress(ValueError, AttributeError):  # not the main thread / no SIGTERM
+        signal.signal(signal.SIGTERM, raise_terminated)
+
+
+MAX_LINE = 1000
+
+
+def _one_line(text: str) -> str:
+    """A message as one line of bounded length, whatever it quotes (a safety net: messages quote
+    user values through errors.brief)."""
+    text = " ".join(text.split("\n"))
+    return text if len(text) <= MAX_LINE else text[: MAX_LINE - 3] + "..."
+
+
 def reports_errors(func: F) -> F:
     """Turn the tool's errors into `error: ...` lines and an exit code, never a traceback."""
 
@@ -51,11 +79,14 @@ def reports_errors(func: F) -> F:
             return func(*args, **kwargs)
         except FieldError as exc:
             for line in exc.problems:
-                typer.echo(f"error: {line}", err=True)
+                typer.echo(f"error: {_one_line(line)}", err=True)
             raise typer.Exit(exc.exit_code) from None
         except GcsError as exc:
-            typer.echo(f"error: {exc}", err=True)
+            typer.echo(f"error: {_one_line(str(exc))}", err=True)
             raise typer.Exit(exc.exit_code) from None
+        except Terminated:
+            typer.echo("error: terminated (SIGTERM)", err=True)
+            raise typer.Exit(Terminated.exit_code) from None
         except KeyboardInterrupt:
             typer.echo("error: interrupted", err=True)
             raise typer.Exit(130) from None

@@ -10,7 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from gcs_planner.cli.app import SITL_TARGETS, app, reports_errors
-from gcs_planner.cli.args import mission_from_args, plan_from_args
+from gcs_planner.cli.args import check_options, echo_warnings, mission_from_args, plan_from_args
 from gcs_planner.cli.options import FIELD_VALUES, MISSION_BUILD, PLANNING, with_options
 from gcs_planner.errors import OptionError
 
@@ -70,11 +70,18 @@ def summarize(planned: Any, waypoints: int) -> dict[str, Any]:
     """The summary.json figures worth keeping in upload.json."""
     from gcs_planner.report.summary_json import plan_summary
 
-    s = plan_summary(planned.plan, planned.safety, waypoints=waypoints, extra=planned.choice)
+    s = plan_summary(
+        planned.plan,
+        planned.safety,
+        waypoints=waypoints,
+        extra=planned.choice,
+        uncoverable=planned.uncoverable,
+    )
     keep = (
         "path_length_m",
         "checkpoints",
         "relocated",
+        "uncoverable",
         "coverage_loss_pct",
         "min_clearance_m",
         "safety_margin_m",
@@ -109,9 +116,15 @@ def upload(
     **opts: Any,
 ) -> None:
     """Upload a planned field (or a .plan/.waypoints) to a vehicle, verify it, and optionally fly it."""
-    from gcs_planner.mission import load_mission_file
+    from gcs_planner.mission.files import check_set
     from gcs_planner.vehicle.home_check import check_tolerance
-    from gcs_planner.vehicle.upload import UploadJob, run_real_sitl_upload, run_sitl_upload, run_upload
+    from gcs_planner.vehicle.upload import (
+        UploadJob,
+        preflight,
+        run_real_sitl_upload,
+        run_sitl_upload,
+        run_upload,
+    )
 
     if (connect is None) == (sitl is None):
         raise OptionError("pass exactly one of --connect URL or --sitl [px4|ardupilot]")
@@ -132,8 +145,12 @@ def upload(
         if not (math.isfinite(value) and value > 0):
             raise OptionError(f"{name}: must be positive, got {value}")
     check_tolerance(home_tolerance_m)
+    mission_options = mission_from_args(opts, autopilot or (sitl if sitl in ("px4", "ardupilot") else "px4"))
+    check_options(opts)
     if not source.is_file():
         raise OptionError(f"{source}: no such file")
+    if output is not None:
+        check_set(output, ("mission.plan", "upload.json", "flight.json", "flight.geojson"))
     suffix = source.suffix.lower()
     job = UploadJob(
         source=source,
@@ -152,11 +169,10 @@ def upload(
     )
     planned = None
     if suffix in (".geojson", ".json"):
-        job.mission_options = mission_from_args(
-            opts, autopilot or (sitl if sitl in ("px4", "ardupilot") else "px4")
-        )
+        job.mission_options = mission_options
         typer.echo(f"planning {source} ...")
         planned = plan_from_args(source, opts)
+        echo_warnings(planned.warnings)
         job.route = planned.route
         job.plan_summary = summarize(planned, len(planned.route.path))
         p = planned.plan
@@ -165,9 +181,9 @@ def upload(
             f"path {p.length_m:.1f} m "
             f"in {planned.elapsed_s:.1f} s"
         )
-    elif suffix == ".plan":
-        job.loaded = load_mission_file(source)
-    elif suffix != ".waypoints":
+    elif suffix in (".plan", ".waypoints"):
+        preflight(job)  # every check of the file, before any connection: exit 2, nothing sent
+    else:
         raise OptionError(f"{source.name}: upload takes a field .geojson, a .plan or a .waypoints")
     job.map_page = _map_page(source, planned)
     typer.echo(f"record directory: {job.out_dir}")

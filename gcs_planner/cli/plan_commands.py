@@ -7,8 +7,16 @@ from typing import Annotated, Any
 
 import typer
 
+from gcs_planner.cli import checks
 from gcs_planner.cli.app import app, reports_errors
-from gcs_planner.cli.args import load_scene, mission_from_args, plan_from_args, plan_options
+from gcs_planner.cli.args import (
+    check_options,
+    echo_warnings,
+    load_scene,
+    mission_from_args,
+    plan_from_args,
+    plan_options,
+)
 from gcs_planner.cli.options import (
     AUTOPILOT,
     FIELD_VALUES,
@@ -19,10 +27,13 @@ from gcs_planner.cli.options import (
     PLANNING,
     ROUTE_GA,
     SEARCH,
+    STRICT,
     FieldArg,
     mission_values,
     with_options,
 )
+
+PLAN_OUTPUTS = ("route.geojson", "summary.json", "mission.plan", "route.png", "map.html")
 
 
 def _echo_mission_notes(mission: Any, mopts: Any) -> None:
@@ -63,31 +74,38 @@ def plan(
     import json
 
     from gcs_planner.mission import build_mission, write_plan
-    from gcs_planner.mission.export import write_atomic
+    from gcs_planner.mission.files import check_set, write_set
     from gcs_planner.mission.route_geojson import write_route_geojson
     from gcs_planner.report.map_html import render_map_html
     from gcs_planner.report.map_layers import plan_map
-    from gcs_planner.report.plots import plot_route
+    from gcs_planner.report.plots import route_png
     from gcs_planner.report.summary_json import flight_time_entry, plan_summary
 
     autopilot = opts["autopilot"]
     mopts = mission_from_args(opts, autopilot)
+    check_options(opts)
+    check_set(output, PLAN_OUTPUTS)
     planned = plan_from_args(field, opts)
+    echo_warnings(planned.warnings)
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
-    summary = plan_summary(planned.plan, planned.safety, waypoints=len(mission.items), extra=planned.choice)
+    summary = plan_summary(
+        planned.plan,
+        planned.safety,
+        waypoints=len(mission.items),
+        extra=planned.choice,
+        uncoverable=planned.uncoverable,
+    )
     summary["flight_time"] = flight_time_entry(mission)
     summary["fence_omitted"] = list(mission.fence_omitted)
-    texts = {
+    outputs: dict[str, str | bytes] = {
         "route.geojson": write_route_geojson(planned.route, choice=planned.choice),
-        "summary.json": json.dumps(summary, indent=2) + "\n",
+        "summary.json": json.dumps(summary, indent=2, allow_nan=False) + "\n",
         "mission.plan": write_plan(mission),
+        "route.png": route_png(planned.plan),
         "map.html": render_map_html(plan_map(planned, mission, f"{field.stem}: plan")),
     }
-    output.mkdir(parents=True, exist_ok=True)
-    for name, text in texts.items():
-        write_atomic(output / name, text)
-    plot_route(planned.plan, output / "route.png")
+    write_set(output, outputs)
     _echo_plan(field, planned, len(mission.items), opts["end"])
     typer.echo(f"wrote {output}/route.geojson, summary.json, route.png, mission.plan, map.html")
 
@@ -106,17 +124,22 @@ def export(
     from gcs_planner.errors import OptionError
     from gcs_planner.mission import build_mission
     from gcs_planner.mission.export import EXPORT_FORMATS, export_mission
+    from gcs_planner.mission.files import check_directory, check_target
 
     if output.suffix.lower() not in EXPORT_FORMATS:
         raise OptionError(
             f"-o: cannot export to {output.suffix or 'a file without extension'!r}; "
             f"supported: {', '.join(EXPORT_FORMATS)}"
         )
+    check_directory(output.parent)
     if not output.parent.is_dir():
         raise OptionError(f"-o: directory {str(output.parent)!r} does not exist")
+    check_target(output)
     autopilot = opts["autopilot"]
     mopts = mission_from_args(opts, autopilot)
+    check_options(opts)
     planned = plan_from_args(field, opts)
+    echo_warnings(planned.warnings)
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
     export_mission(planned.route, output, mopts, autopilot)
@@ -126,7 +149,7 @@ def export(
 
 @app.command()
 @reports_errors
-@with_options(FIX, PICKING, ROUTE_GA, GRID_VALUES, SEARCH)
+@with_options(FIX, STRICT, PICKING, ROUTE_GA, GRID_VALUES, SEARCH)
 def pareto(
     field: FieldArg,
     output: Annotated[
@@ -145,37 +168,39 @@ def pareto(
 
     from gcs_planner.cli.progress import progress_printer
     from gcs_planner.coverage.pareto import DEFAULT_WEIGHTS, choose, default_radii
-    from gcs_planner.errors import OptionError
     from gcs_planner.field.grid import build_grid
-    from gcs_planner.mission.export import write_atomic
+    from gcs_planner.mission.files import check_set, write_set
+    from gcs_planner.plan.pipeline import coverable_scene
     from gcs_planner.plan.sweep import sweep
     from gcs_planner.report.map_html import render_map_html
     from gcs_planner.report.map_layers import pareto_map
     from gcs_planner.report.pareto_json import pareto_doc
-    from gcs_planner.report.plots import plot_pareto
+    from gcs_planner.report.plots import pareto_png
 
-    if r_steps < 1:
-        raise OptionError(f"--r-steps: must be at least 1, got {r_steps}")
-    try:
-        wlist = tuple(float(w) for w in weights.split(",")) if weights.strip() else DEFAULT_WEIGHTS
-    except ValueError:
-        raise OptionError(f"--weights: {weights!r} is not a comma-separated list of numbers") from None
-    if any(not w >= 0 for w in wlist):
-        raise OptionError(f"--weights: weights must be >= 0, got {weights!r}")
+    wlist = checks.pareto_sweep(r_max_m, r_steps, weights, workers) or DEFAULT_WEIGHTS
+    check_options(opts)
     options = plan_options({**opts, "d_weight": None})
+    check_set(output, ("pareto.json", "pareto.png", "map.html"))
     pick, max_coverage_loss = opts["pick"], opts["max_coverage_loss"]
-    _fld, scene = load_scene(field, opts["fix"], **mission_values(opts))
+    fld, scene = load_scene(field, opts["fix"], **mission_values(opts))
     grid = build_grid(scene)
+    scene, dropped, notes = coverable_scene(scene, grid, opts["strict"])
+    echo_warnings(fld.warnings + tuple(notes))
     radii = default_radii(scene, r_max_m, r_steps)
     with progress_printer("sweep") as progress:
         cands = sweep(scene, grid, options, radii, wlist, workers=workers, progress=progress)
     k = choose(cands, pick, max_coverage_loss)
     doc = pareto_doc(field, scene, cands, k, pick, max_coverage_loss)
+    doc["uncoverable"] = [c.name for c in dropped]
     page = render_map_html(pareto_map(scene, cands, k, pick, f"{field.stem}: Pareto front"))
-    output.mkdir(parents=True, exist_ok=True)
-    write_atomic(output / "pareto.json", json.dumps(doc, indent=1) + "\n")
-    write_atomic(output / "map.html", page)
-    plot_pareto(cands, k, output / "pareto.png")
+    write_set(
+        output,
+        {
+            "pareto.json": json.dumps(doc, indent=1, allow_nan=False) + "\n",
+            "pareto.png": pareto_png(cands, k),
+            "map.html": page,
+        },
+    )
     best = cands[k]
     typer.echo(
         f"{field}: {len(cands)} candidates, {sum(not c.dominated for c in cands)} non-dominated; "

@@ -1,18 +1,19 @@
 """Write a route to disk in the format its extension names, atomically; load missions back.
 
-Atomic: the text is written to a temporary file in the target directory, flushed to disk, then
-renamed over the target, so an error never leaves a half-written mission for `upload` to fly.
+Atomic (`files.write_atomic`): the text goes to a temporary file in the target directory, flushed
+to disk, then renamed over the target, so an error never leaves a half-written mission for
+`upload` to fly.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 from gcs_planner.errors import MissionFileError, OptionError
 from gcs_planner.mission.build import build_mission
+from gcs_planner.mission.file_checks import check_mission
+from gcs_planner.mission.files import check_target, write_atomic
 from gcs_planner.mission.items import Dialect, Mission, MissionOptions
 from gcs_planner.mission.kml import write_route_kml
 from gcs_planner.mission.qgc_plan import read_plan, write_plan
@@ -43,27 +44,15 @@ def export_mission(route: GeoRoute, path: Path, options: MissionOptions, autopil
         )
     if not path.parent.is_dir():
         raise OptionError(f"output directory {str(path.parent)!r} does not exist")
+    check_target(path)
     text = writer(route, options, autopilot)  # build fully before touching the disk
     write_atomic(path, text)
     return path
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Replace `path` with `text` (UTF-8, "\\n" newlines) or leave it untouched."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def load_mission_file(path: Path, autopilot: Dialect | None = None) -> Mission:
-    """Read a .plan (dialect from its firmwareType) or .waypoints (for `autopilot`, default ArduPilot)."""
+    """Read a .plan (dialect from its firmwareType) or .waypoints (for `autopilot`, default ArduPilot),
+    checked as a mission that may be sent (`file_checks`): MissionFileError names what is wrong."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in MISSION_FORMATS:
@@ -73,9 +62,13 @@ def load_mission_file(path: Path, autopilot: Dialect | None = None) -> Mission:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise MissionFileError(f"cannot read {path}: {exc}") from None
-    if suffix == ".waypoints":
-        return read_waypoints(text, autopilot or "ardupilot")
-    mission = read_plan(text)
+    try:
+        if suffix == ".waypoints":
+            mission = read_waypoints(text, autopilot or "ardupilot")
+        else:
+            mission = read_plan(text)
+    except MissionFileError as exc:
+        raise MissionFileError(f"{path.name}: {exc}") from None
     if autopilot is not None and mission.dialect != autopilot:
         raise MissionFileError(f"{path.name} is a {mission.dialect} plan, not for {autopilot}")
-    return mission
+    return check_mission(mission, path.name)

@@ -31,7 +31,9 @@ def fence_problems(mission: Mission) -> list[str]:
         ring = zone_ring(fence)
         if len(ring) < 3:
             continue
-        poly = Polygon(ref.xy(list(ring))).buffer(0)
+        # make_valid keeps every lobe of a ring that crosses itself (buffer(0) keeps one); such a
+        # file is refused at load (mission/file_checks.py), this keeps the check sound regardless
+        poly = shapely.make_valid(Polygon(ref.xy(list(ring))))
         if fence.inclusion:
             bad = ~shapely.covers(poly, legs)
             what = f"leaves inclusion fence {k + 1}"

@@ -42,6 +42,7 @@ class UploadJob:
     speedup: float = 1.0
     monitor_timeout_s: float | None = None
     echo: Callable[[str], None] = field(default=print)
+    preflighted: bool = False  # the file's checks ran (and warned) before connecting
     map_page: MapPage | None = None  # map.html before the flight and again with the track
 
 
@@ -59,8 +60,6 @@ def _mission_for(job: UploadJob, dialect: str) -> Any:
     the file (a hold cut to whole seconds) is refused before anything is sent."""
     from gcs_planner.mission import build_mission, load_mission_file
     from gcs_planner.mission.build import mission_notes
-    from gcs_planner.vehicle.fence_check import fence_problems
-    from gcs_planner.vehicle.stored import lossy
 
     if job.route is not None:
         mission = build_mission(job.route, job.mission_options, dialect)  # type: ignore[arg-type]
@@ -76,11 +75,36 @@ def _mission_for(job: UploadJob, dialect: str) -> Any:
                 f"{job.source.name} is a {mission.dialect} plan but the vehicle is {dialect}; "
                 "re-export it for this autopilot"
             )
+    return _checked_file(job, mission)
+
+
+def preflight(job: UploadJob) -> None:
+    """A mission file's checks before any connection (exit 2, nothing sent): everything `upload`
+    refuses a file for, in the dialect it names (.plan) or ArduPilot's (.waypoints name none;
+    the checks do not depend on it)."""
+    from gcs_planner.mission import load_mission_file
+
+    if job.route is not None:
+        return
+    if job.loaded is None and job.source.suffix.lower() == ".plan":
+        job.loaded = load_mission_file(job.source)
+    mission = job.loaded if job.loaded is not None else load_mission_file(job.source, "ardupilot")
+    _checked_file(job, mission)
+    job.preflighted = True
+
+
+def _checked_file(job: UploadJob, mission: Any) -> Any:
+    """A loaded mission file: a planned home, holds the autopilot keeps as they are (ArduCopter:
+    whole seconds), every leg clear of its own fence."""
+    from gcs_planner.vehicle.fence_check import fence_problems
+    from gcs_planner.vehicle.stored import lossy
+
+    dialect = mission.dialect
     if mission.home_lat == 0 and mission.home_lon == 0:
         raise MissionFileError(
             f"{job.source.name} has no planned home (home row / plannedHomePosition is 0, 0)"
         )
-    changed = [f"item {it.seq}: {why}" for it in mission.items for why in lossy(it, dialect)]  # type: ignore[arg-type]
+    changed = [f"item {it.seq}: {why}" for it in mission.items for why in lossy(it, dialect)]
     if changed:
         more = f" (+{len(changed) - 1} more)" if len(changed) > 1 else ""
         raise MissionFileError(
@@ -94,7 +118,7 @@ def _mission_for(job: UploadJob, dialect: str) -> Any:
             f"{job.source.name}: {problems[0]}{more}; nothing was uploaded: move the waypoint in "
             "QGroundControl or plan the field again"
         )
-    if not mission.fence:
+    if not mission.fence and not job.preflighted:
         job.echo(
             f"warning: {job.source.name} carries no geofence, so its path cannot be checked against "
             "obstacles before the upload"

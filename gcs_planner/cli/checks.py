@@ -69,7 +69,8 @@ def planning(opts: dict[str, Any]) -> None:
 def mission_build(opts: dict[str, Any]) -> None:
     """--hold-s, --acceptance-radius-m, --end, --camera, --gimbal-pitch-deg (plan, export, upload)."""
     number("--hold-s", opts["hold_s"], 0.0, 3600.0)
-    number("--acceptance-radius-m", opts["acceptance_radius_m"], 0.0, 100.0, low_open=True)
+    if opts["acceptance_radius_m"] is not None:  # None: the vehicle's own radius
+        number("--acceptance-radius-m", opts["acceptance_radius_m"], 0.0, 100.0, low_open=True)
     if opts["end"] not in ("auto", "rtl", "land", "loiter"):
         raise OptionError(f"--end: {opts['end']!r} is not one of auto, rtl, land, loiter")
     if opts["camera"] not in ("none", "photo"):

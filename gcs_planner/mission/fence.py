@@ -6,10 +6,12 @@ fence items in all (a polygon vertex or a circle is one item; 65 is refused with
 ArduCopter keeps 70 items and 560 bytes, 4 + sum(2 + 8 n) over polygons + 13 per circle + 1
 (562 and more are refused; exactly 561 hangs the vehicle, so the budget ends at 560).
 
-Each obstacle part gets the cheapest zone that contains it and keeps its distance from the
-planned path (a circle, a rotated rectangle, the grown and simplified polygon, the polygon
-itself): at least `FENCE_CLEARANCE_M`, or half the obstacle's own clearance where the path passes
-closer. When the fence is still too large, neighbouring zones are merged under one covering zone
+Each obstacle part gets a zone that contains it and keeps its distance from the planned path (a
+circle, a rotated rectangle, the grown and simplified polygon, the polygon itself): at least
+`FENCE_CLEARANCE_M`, or half the obstacle's own clearance where the path passes closer. Zones
+start as tight as possible (the polygon itself) and are coarsened only as far as the store needs,
+the coarsening that fences in the least extra ground per item saved first. When the fence is still
+too large, neighbouring zones are merged under one covering zone
 that keeps off the path too; what then still does not fit is left out, the zones nearest the path
 kept first, and named in `FencePlan.omitted` (the planner's route avoids those obstacles all the
 same; the fence is the vehicle's own backstop).
@@ -17,6 +19,7 @@ same; the fence is the vehicle's own backstop).
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -118,6 +121,36 @@ def _candidates(poly: Polygon, line: BaseGeometry, need: float) -> list[_Zone]:
     return sorted(out, key=lambda z: z.cost())
 
 
+def _coarsened(options: list[list[_Zone]], fixed: tuple[int, int], store: FenceStore) -> list[_Zone]:
+    """One zone per obstacle part: the tightest while the store has room, then the coarsening
+    that adds the least fenced area per item saved, one step at a time, until the fence fits."""
+    pick = [min(range(len(c)), key=lambda j, c=c: (c[j].shape.area, c[j].cost())) for c in options]
+
+    def step(i: int) -> tuple[float, int, int] | None:
+        cur = options[i][pick[i]]
+        best = None
+        for j, z in enumerate(options[i]):
+            saved = cur.cost()[0] - z.cost()[0]
+            if saved > 0:
+                ratio = max(z.shape.area - cur.shape.area, 0.0) / saved
+                if best is None or ratio < best[0]:
+                    best = (ratio, i, j)
+        return best
+
+    heap = [s for s in map(step, range(len(options))) if s is not None]
+    heapq.heapify(heap)
+    cost = _total([c[k] for c, k in zip(options, pick, strict=True)], fixed)
+    while heap and _over(cost, store):
+        _, i, j = heapq.heappop(heap)
+        old, new = options[i][pick[i]].cost(), options[i][j].cost()
+        cost = (cost[0] - old[0] + new[0], cost[1] - old[1] + new[1])
+        pick[i] = j
+        nxt = step(i)
+        if nxt is not None:
+            heapq.heappush(heap, nxt)
+    return [c[k] for c, k in zip(options, pick, strict=True)]
+
+
 def _merged(a: _Zone, b: _Zone, parts: list[Polygon], line: BaseGeometry, need: float) -> _Zone | None:
     """The cheapest zone covering both zones' obstacles that keeps `need` off the path."""
     members = a.members + b.members
@@ -167,12 +200,12 @@ def fit_fence(
     head: list[FenceZone] = [FencePolygon(True, tuple(boundary))] if boundary is not None else []
     fixed = fence_cost(head) if head else (0, 5)
     parts = [_largest_polygon(shapely.make_valid(Polygon(xy(ring)))) for ring in obstacles]
-    zones: list[_Zone] = []
-    for i, poly in enumerate(parts):
-        need = min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line)))
-        zone = _candidates(poly, line, need)[0]
+    options = [
+        _candidates(poly, line, min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line)))) for poly in parts
+    ]
+    zones = _coarsened(options, fixed, store)
+    for i, zone in enumerate(zones):
         zone.members = [i]
-        zones.append(zone)
     # merge neighbours while the fence is too large and a merge saves items
     while _over(_total(zones, fixed), store) and len(zones) > 1:
         best: tuple[int, int, int, _Zone] | None = None

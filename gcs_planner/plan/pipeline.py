@@ -16,6 +16,7 @@ from gcs_planner.field.geojson import Checkpoint, Field, load_field
 from gcs_planner.field.grid import Grid, build_grid
 from gcs_planner.field.nodes import tour_nodes
 from gcs_planner.field.scene import Scene, build_scene
+from gcs_planner.plan.flyable import flyable
 from gcs_planner.plan.georoute import GeoRoute, to_georoute
 from gcs_planner.plan.planner import Plan, PlanCache, PlanOptions, plan_route
 from gcs_planner.plan.reachability import uncoverable, uncoverable_line
@@ -57,6 +58,7 @@ def plan_field(
     scene, dropped, notes = coverable_scene(scene, grid, strict)
     cache = PlanCache()
     plan, choice = _plan_with_pick(scene, grid, options, cache, pick, max_coverage_loss, sweep_weight)
+    plan = flyable(plan)
     route = to_georoute(plan, uncoverable=dropped)
     safety = ensure_safe(route, fld, mission.safety_margin_m)
     return Planned(

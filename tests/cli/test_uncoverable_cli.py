@@ -16,6 +16,7 @@ from shapely.geometry import LineString
 
 from gcs_planner.field.frame import Frame
 from gcs_planner.mission import read_plan
+from gcs_planner.mission.items import FenceCircle
 
 ROOT = Path(__file__).resolve().parents[2]
 SITE = (2.8167, 101.5012)
@@ -141,5 +142,11 @@ def test_a_boundary_hole_is_an_obstacle_with_its_margin_and_a_fence_zone(tmp_pat
     fence = read_plan((out / "mission.plan").read_text()).fence
     exclusions = [p for p in fence if not p.inclusion]
     assert len(exclusions) == 1
-    zone = shapely.Polygon(frame.xy(*np.array(exclusions[0].vertices).T))
+    zone = exclusions[0]
+    if isinstance(zone, FenceCircle):  # a round hole may be fenced by its circle
+        zone = shapely.Point(frame.xy(np.array([zone.lat]), np.array([zone.lon]))[0]).buffer(
+            zone.radius_m, 256
+        )
+    else:
+        zone = shapely.Polygon(frame.xy(*np.array(zone.vertices).T))
     assert zone.covers(hole.buffer(-0.01)) and zone.area < hole.area * 1.1

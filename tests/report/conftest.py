@@ -47,12 +47,13 @@ def s2_flight(s2_planned: Any, tmp_path_factory: pytest.TempPathFactory) -> dict
     from gcs_planner.cli.fly_commands import _map_page
     from gcs_planner.mission import build_mission
     from gcs_planner.mission.items import MissionOptions
+    from gcs_planner.plan.flight_time import VehicleLimits
     from gcs_planner.vehicle.flight_report import FlightOutcome, build_report, ref_from_route
     from gcs_planner.vehicle.record import Recorder
 
     mopts = MissionOptions()
     mission = build_mission(s2_planned.route, mopts, "px4")
-    ref = ref_from_route(s2_planned.route, mission, mopts.acceptance_radius_m)
+    ref = ref_from_route(s2_planned.route, mission, VehicleLimits("px4"))
     track = synthetic_track(s2_planned.route, MISSED)
     report = build_report(ref, track, FlightOutcome(completed=True, landed=True, disarmed=True))
     out = tmp_path_factory.mktemp("s2-flight")

@@ -111,7 +111,8 @@ def test_offline_page_says_so_and_draws_without_errors(offline: dict[str, Any], 
 
 def test_offline_plan_page_counts_and_hover(offline: dict[str, Any], s2_plan: Path) -> None:
     c = offline["facts"]["plan"]["counts"]
-    fence = json.loads((s2_plan / "mission.plan").read_text())["geoFence"]["polygons"]
+    geofence = json.loads((s2_plan / "mission.plan").read_text())["geoFence"]
+    fence = geofence["polygons"] + geofence["circles"]
     want = offline["plan_counts"] | {k: offline["parts"][k] for k in ("obstacle", "margin", "boundary")}
     want |= {"fence": len(fence), "fence_inclusion": sum(p["inclusion"] for p in fence), "track": 0}
     assert {k: c[k] for k in want} == want

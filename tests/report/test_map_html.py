@@ -26,7 +26,8 @@ TOL = 1e-7  # degrees: the page rounds to 7 decimals
 
 
 def close(a: Any, b: Any, tol: float = TOL) -> bool:
-    return bool(np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float), rtol=0, atol=tol))
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and bool(np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float), rtol=0, atol=tol))
 
 
 def visit_positions(data: dict[str, Any], plan: dict[str, Any]) -> list[tuple[str, float, float, bool]]:
@@ -104,10 +105,24 @@ def test_plan_page_field_and_fence_equal_the_files(s2_plan: Path, plan_page: dic
     assert close(plan_page["boundary"]["polygons"][0][0], [[lat, lon] for lon, lat in boundary[0]])
     names = [f["properties"].get("name") for f in feats if f["properties"]["role"] == "checkpoint"]
     assert [c["name"] for c in plan_page["checkpoints"]] == names
-    fence = json.loads((s2_plan / "mission.plan").read_text())["geoFence"]["polygons"]
-    assert [z["inclusion"] for z in plan_page["fence"]] == [p["inclusion"] for p in fence]
-    for got, want in zip(plan_page["fence"], fence, strict=True):
-        assert close(got["ring"], want["polygon"])
+    geofence = json.loads((s2_plan / "mission.plan").read_text())["geoFence"]
+    zones = list(plan_page["fence"])
+    assert len(zones) == len(geofence["polygons"]) + len(geofence["circles"])
+    for want in geofence["polygons"]:  # each polygon drawn as written
+        hit = [z for z in zones if z["inclusion"] == want["inclusion"] and close(z["ring"], want["polygon"])]
+        assert hit, want
+        zones.remove(hit[0])
+    xy = local_metres(*plan_page["origin"])
+    for want in geofence["circles"]:  # each circle drawn as a ring on its radius
+        (cx, cy), radius = xy([want["circle"]["center"]])[0], want["circle"]["radius"]
+
+        def on_circle(z: dict[str, Any]) -> bool:
+            gaps = [math.hypot(x - cx, y - cy) - radius for x, y in xy(z["ring"])]
+            return z["inclusion"] == want["inclusion"] and max(map(abs, gaps)) < 0.05
+
+        hit = [z for z in zones if on_circle(z)]
+        assert hit, want
+        zones.remove(hit[0])
     assert plan_page["fence_note"] == "as written to mission.plan"
 
 

@@ -27,7 +27,7 @@ TOL = 1e-7  # degrees: the page rounds to 7 decimals
 
 def close(a: Any, b: Any, tol: float = TOL) -> bool:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return a.shape == b.shape and bool(np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float), rtol=0, atol=tol))
+    return a.shape == b.shape and bool(np.allclose(a, b, rtol=0, atol=tol))
 
 
 def visit_positions(data: dict[str, Any], plan: dict[str, Any]) -> list[tuple[str, float, float, bool]]:
@@ -115,12 +115,12 @@ def test_plan_page_field_and_fence_equal_the_files(s2_plan: Path, plan_page: dic
     xy = local_metres(*plan_page["origin"])
     for want in geofence["circles"]:  # each circle drawn as a ring on its radius
         (cx, cy), radius = xy([want["circle"]["center"]])[0], want["circle"]["radius"]
-
-        def on_circle(z: dict[str, Any]) -> bool:
-            gaps = [math.hypot(x - cx, y - cy) - radius for x, y in xy(z["ring"])]
-            return z["inclusion"] == want["inclusion"] and max(map(abs, gaps)) < 0.05
-
-        hit = [z for z in zones if on_circle(z)]
+        hit = [
+            z
+            for z in zones
+            if z["inclusion"] == want["inclusion"]
+            and max(abs(math.hypot(x - cx, y - cy) - radius) for x, y in xy(z["ring"])) < 0.05
+        ]
         assert hit, want
         zones.remove(hit[0])
     assert plan_page["fence_note"] == "as written to mission.plan"

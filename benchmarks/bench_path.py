@@ -105,6 +105,7 @@ def run_case(name: str, size_m: float, trees: int, bld: int, n: int, seed: int, 
 
     def fresh(planner: str):  # forget the per-scene preparation (and visibility graph): time it too
         legs_mod._last[:] = [None, None, None]
+        legs_mod._last_exact[:] = [None, None]
         return compute_legs(scene, grid, pts, planner=planner)  # type: ignore[arg-type]
 
     t_grid, all_grid, legs = timed(lambda: fresh("grid"), repeats)
@@ -117,17 +118,17 @@ def run_case(name: str, size_m: float, trees: int, bld: int, n: int, seed: int, 
     nverts = [len(legs.path(int(i), int(j))) for i, j in zip(iu[obst], ju[obst], strict=True)]  # type: ignore[union-attr]
     # the Coverage Planner's re-plan: 3 points moved, the rest cached
     cache = LegCache()
-    compute_legs(scene, grid, pts, cache=cache)
+    compute_legs(scene, grid, pts, cache=cache, planner="grid")
     moved = pts.copy()
     moved[[1, n // 2, n - 1]] = free_points(scene, 3, seed + 100)
 
     def replan() -> object:
         c = LegCache()
         c.__dict__.update({k: (dict(v) if isinstance(v, dict) else v) for k, v in cache.__dict__.items()})
-        return compute_legs(scene, grid, moved, cache=c)
+        return compute_legs(scene, grid, moved, cache=c, planner="grid")
 
     t_cache, _, cached = timed(replan, repeats)
-    np.testing.assert_array_equal(cached.dist, compute_legs(scene, grid, moved).dist)  # type: ignore[union-attr]
+    np.testing.assert_array_equal(cached.dist, compute_legs(scene, grid, moved, planner="grid").dist)  # type: ignore[union-attr]
     return dict(
         name=name,
         grid=f"{grid.shape[0]}x{grid.shape[1]}",
@@ -152,7 +153,7 @@ def cold_compile() -> float:
         "import sys, time; sys.path.insert(0, 'benchmarks'); t = time.perf_counter();"
         "from bench_path import random_scene, all_points; from gcs_planner.field.grid import build_grid;"
         "from gcs_planner.path.legs import compute_legs; s = random_scene(60, 4, 1, 6, 0);"
-        "g = build_grid(s, cell_m=1.0); compute_legs(s, g, all_points(s));"
+        "g = build_grid(s, cell_m=1.0); compute_legs(s, g, all_points(s), planner='grid');"
         "compute_legs(s, g, all_points(s), planner='visibility'); print(time.perf_counter() - t)"
     )
     with tempfile.TemporaryDirectory() as tmp:
@@ -187,7 +188,7 @@ def scenario1_legs(repeats: int) -> tuple[float, list[float]]:
 
     def fresh():
         legs_mod._last[:] = [None, None, None]
-        return compute_legs(scene, grid, pts)
+        return compute_legs(scene, grid, pts, planner="grid")
 
     med, times, _ = timed(fresh, repeats)
     return med, times
@@ -204,7 +205,7 @@ def main() -> None:
     )
     warm = random_scene(60, 4, 1, 6, 0)
     wg = build_grid(warm, cell_m=1.0)
-    compute_legs(warm, wg, all_points(warm))  # numba compile / cache load
+    compute_legs(warm, wg, all_points(warm), planner="grid")  # numba compile / cache load
     compute_legs(warm, wg, all_points(warm), planner="visibility")
     if quick:
         cases = [("20 on 200 m", 200, 8, 2, 20, 1, None), ("50 on 500 m", 500, 20, 4, 50, 1, 0.5)]

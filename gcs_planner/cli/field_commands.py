@@ -25,7 +25,7 @@ def validate(field: FieldArg, **opts: Any) -> None:
 
     _fld, scene = load_scene(field, opts["fix"], **mission_values(opts))
     grid = build_grid(scene)
-    problems = reachability_problems(scene, grid)
+    problems = reachability_problems(scene)
     if problems:
         raise FieldError(problems)
     typer.echo(field_summary(field, scene, grid))

@@ -35,7 +35,10 @@ SearchOpt = Annotated[
 SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the route GA (same seed, same route).")]
 TimeOpt = Annotated[float, typer.Option("--time-limit-s", help="Safety cap on each route GA run, s.")]
 PlannerOpt = Annotated[
-    str, typer.Option("--path-planner", help="grid (A*, the paper's) or visibility (exact).")
+    str,
+    typer.Option(
+        "--path-planner", help="visibility (exact shortest paths, the default) or grid (A*, the paper's)."
+    ),
 ]
 WeightOpt = Annotated[
     float | None,
@@ -79,7 +82,7 @@ FIX = (_opt("fix", FixOpt, False),)
 ROUTE_GA = (
     _opt("seed", SeedOpt, 0),
     _opt("time_limit_s", TimeOpt, 10.0),
-    _opt("path_planner", PlannerOpt, "grid"),
+    _opt("path_planner", PlannerOpt, "visibility"),
     _opt("population", PopOpt, 20),
     _opt("group_size", GroupOpt, 5),
     _opt("stall_generations", StallOpt, None),

@@ -134,8 +134,8 @@ def pareto(
     from gcs_planner.cli.progress import progress_printer
     from gcs_planner.coverage.pareto import DEFAULT_WEIGHTS, choose, default_radii
     from gcs_planner.errors import OptionError
-    from gcs_planner.field.grid import build_grid
     from gcs_planner.mission.export import write_atomic
+    from gcs_planner.plan.pipeline import planner_grid
     from gcs_planner.plan.sweep import sweep
     from gcs_planner.report.map_html import render_map_html
     from gcs_planner.report.map_layers import pareto_map
@@ -153,7 +153,7 @@ def pareto(
     options = plan_options({**opts, "d_weight": None})
     pick, max_coverage_loss = opts["pick"], opts["max_coverage_loss"]
     _fld, scene = load_scene(field, opts["fix"], **mission_values(opts))
-    grid = build_grid(scene)
+    grid = planner_grid(scene, options.path_planner)
     radii = default_radii(scene, r_max_m, r_steps)
     with progress_printer("sweep") as progress:
         cands = sweep(scene, grid, options, radii, wlist, workers=workers, progress=progress)

@@ -1,4 +1,5 @@
-"""Relocation of unreachable checkpoints (paper Eq. 3.3-3.4).
+"""Relocation of unreachable checkpoints (paper Eq. 3.3-3.4), on the grid (the grid Path Planner's
+metric; free_points.py and metric.py hold the exact one the visibility planner uses).
 
 A checkpoint under a tree crown or a roof cannot be flown to. Its candidate substitutes P_adj are
 the free grid cells within the search radius R that the start can reach; the chosen one minimises
@@ -13,14 +14,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import ndimage
 
 from gcs_planner.errors import PlanningError
 from gcs_planner.field.grid import Grid
-from gcs_planner.path.dijkstra import distance_field
-from gcs_planner.path.kernel import PaddedGrid, Workspace
+
+if TYPE_CHECKING:  # numba and scipy load only when the grid metric is used (not for `validate`)
+    from gcs_planner.path.kernel import PaddedGrid, Workspace
 
 WIDEN_FACTOR = 1.5
 
@@ -38,6 +40,8 @@ class Candidates:
 
 def reachable_mask(grid: Grid, start_xy: np.ndarray) -> np.ndarray:
     """Free cells connected to the start's cell (4-connectivity equals 8 without corner cutting)."""
+    from scipy import ndimage
+
     labels, _ = ndimage.label(~grid.blocked)
     rc = _nearest_free(grid, start_xy)
     return labels == labels[rc[0], rc[1]]
@@ -104,6 +108,9 @@ class FieldCache:
         got = self._fields.get(key)
         if got is not None and got[0] >= max_m:
             return got[1]
+        from gcs_planner.path.dijkstra import distance_field
+        from gcs_planner.path.kernel import PaddedGrid, Workspace
+
         max_m = max(2.0 * max_m, 150.0)  # explore generously once: later asks from this source hit
         src = _nearest_free(grid, source_xy)
         offset = float(np.hypot(*(grid.centers(src[None])[0] - source_xy)))

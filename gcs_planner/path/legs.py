@@ -1,21 +1,27 @@
-"""The distance matrix and leg polylines the route pipeline flies.
+"""The distance matrix and leg polylines the route pipeline flies, from either Path Planner.
 
-Straight legs (all pairs checked at once, exactly) cost their Euclidean length. Every obstructed
-pair is searched once on the 16-connected grid (kernel.py; near obstacles the moves are checked
-exactly, exact_moves.py, so gaps narrower than the conservative raster allows stay open), from the
-point farther from the grid centre: by default a weighted A* (the exact 16-connected free-space
-cost as heuristic, weight ASTAR_WEIGHT: the smoothing only needs the homotopy, and a 3 % weight
-expands 10-50x fewer cells on long legs than an exact A*), or with `search="dijkstra"` one exact
-multi-target Dijkstra per source. The searches of one source run in one numba call in a worker
-thread (nogil), followed by that source's smoothing (smoothing.py: grid string pulling, then
-tightening round the exact obstacle corners); all final segments are then verified exactly in one
-vectorised check. `dist` holds the smoothed lengths, closed under concatenation (a leg through
-another point is used when shorter, e.g. to leave a pocket the grid cannot enter).
+`planner="visibility"` (the default): exact shortest paths among the inflated obstacles inside
+the boundary (exact_legs.py, visibility.py); no grid. Every pair up to a few thousand points, else
+each point's nearest pairs with the rest as lower bounds (`Legs.known`, `Legs.resolve`).
+
+`planner="grid"` (the paper's method, and the benchmark baseline): straight legs (all pairs
+checked at once, exactly) cost their Euclidean length. Every obstructed pair is searched once on
+the 16-connected grid (kernel.py; near obstacles the moves are checked exactly, exact_moves.py, so
+gaps narrower than the conservative raster allows stay open), from the point farther from the grid
+centre: by default a weighted A* (the exact 16-connected free-space cost as heuristic, weight
+ASTAR_WEIGHT: the smoothing only needs the homotopy, and a 3 % weight expands 10-50x fewer cells on
+long legs than an exact A*), or with `search="dijkstra"` one exact multi-target Dijkstra per
+source. The searches of one source run in one numba call in a worker thread (nogil), followed by
+that source's smoothing (smoothing.py: grid string pulling, then tightening round the exact
+obstacle corners); all final segments are then verified exactly in one vectorised check. `dist`
+holds the smoothed lengths, closed under concatenation (a leg through another point is used when
+shorter, e.g. to leave a pocket the grid cannot enter).
 
 A `LegCache` keeps per-pair results (keyed by the two points' exact coordinates) and per-point grid
 connections, so a re-plan that moves a few points only searches and smooths the pairs involving
 them. A pair's result depends only on its two points (the search direction is fixed by them and a
 search's tree does not depend on its other targets), so cached and uncached calls are identical.
+For the visibility planner the cache is the scene's `ExactLegs` (per-point sight, earlier matrices).
 """
 
 from __future__ import annotations
@@ -30,17 +36,17 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy.sparse.csgraph import shortest_path
 
 from gcs_planner.errors import PlanningError, SafetyError
 from gcs_planner.field.grid import Grid
 from gcs_planner.field.scene import Scene
 from gcs_planner.path import kernel
 from gcs_planner.path.clearance import Clearance
+from gcs_planner.path.exact_legs import ExactLegs
 from gcs_planner.path.exact_moves import refine
 from gcs_planner.path.kernel import H_NONE, PAD, PaddedGrid, Workspace, gauge16
 from gcs_planner.path.smoothing import CornerIndex, bad_legs, polyline_length, smooth_cells
-from gcs_planner.path.visibility import VisibilityGraph, build_graph, corners, shortest_paths
+from gcs_planner.path.visibility import corners
 
 CONNECT_CELLS = 8  # how far (in cells) a point looks for free cells it can see
 CONNECT_SLACK = 1.5  # keep every visible free cell within nearest + this many cells
@@ -56,6 +62,8 @@ class Legs:
 
     `dist[i, j]`: length of `path(i, j)` in metres (Euclidean where `straight`); symmetric, zero on
     the diagonal. `path` polylines are exactly clear of the inflated obstacles and inside the boundary.
+    Where `known` is False (visibility planner, many points) `dist` is the straight-line length, a
+    lower bound; `resolve` replaces such entries by the exact ones in place.
     """
 
     points: np.ndarray
@@ -63,7 +71,9 @@ class Legs:
     straight: np.ndarray
     grid_dist: np.ndarray  # length of the unsmoothed leg (grid path; Euclidean where straight), metres
     _paths: dict[tuple[int, int], np.ndarray] = field(repr=False)
-    _via: np.ndarray = field(repr=False)  # predecessor matrix of the concatenation closure
+    _via: np.ndarray | None = field(repr=False)  # grid: predecessor matrix of the concatenation closure
+    known: np.ndarray | None = None  # None: every entry exact
+    _exact: ExactLegs | None = field(default=None, repr=False)
 
     def path(self, i: int, j: int) -> np.ndarray:
         """(k, 2) ENU polyline from points[i] to points[j]; path(j, i) is its reverse."""
@@ -73,18 +83,49 @@ class Legs:
             return self.path(j, i)[::-1].copy()
         got = self._paths.get((i, j))
         if got is None:
-            chain = [j]
-            while chain[-1] != i:
-                chain.append(int(self._via[i, chain[-1]]))
-            chain = chain[::-1]
-            got = np.vstack(
-                [
-                    self.path(a, b)[: None if k == len(chain) - 2 else -1]
-                    for k, (a, b) in enumerate(itertools.pairwise(chain))
-                ]
-            )
+            if self._via is None:
+                if self.known is not None and not self.known[i, j]:
+                    self.resolve(np.array([i]), np.array([j]))
+                assert self._exact is not None
+                got = (
+                    self.points[[i, j]].copy()
+                    if self.straight[i, j]
+                    else self._exact.polyline(self.points[i], self.points[j])
+                )
+            else:
+                chain = [j]
+                while chain[-1] != i:
+                    chain.append(int(self._via[i, chain[-1]]))
+                chain = chain[::-1]
+                got = np.vstack(
+                    [
+                        self.path(a, b)[: None if k == len(chain) - 2 else -1]
+                        for k, (a, b) in enumerate(itertools.pairwise(chain))
+                    ]
+                )
             self._paths[(i, j)] = got
         return got.copy()
+
+    def unknown(self, ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
+        """Mask of the pairs (ii[k], jj[k]) whose `dist` is only a lower bound."""
+        if self.known is None:
+            return np.zeros(len(ii), dtype=bool)
+        return ~self.known[np.asarray(ii, dtype=np.int64), np.asarray(jj, dtype=np.int64)]
+
+    def resolve(self, ii: np.ndarray, jj: np.ndarray) -> int:
+        """Make the pairs exact (in place); returns how many were not. Raises PlanningError where a
+        pair has no path."""
+        ii = np.asarray(ii, dtype=np.int64)
+        jj = np.asarray(jj, dtype=np.int64)
+        todo = self.unknown(ii, jj)
+        if not todo.any():
+            return 0
+        assert self._exact is not None and self.known is not None
+        keys = [p.tobytes() for p in self.points]
+        self._exact.resolve(self.points, keys, ii[todo], jj[todo], self.dist, self.straight, self.known)
+        if not np.all(np.isfinite(self.dist[ii[todo], jj[todo]])):
+            self._exact._raise_cut_off(np.where(self.known, self.dist, 0.0))
+        return int(todo.sum())
 
 
 class _Prep:
@@ -103,7 +144,6 @@ class _Prep:
         self.centre = np.array([x0 + cols * grid.cell_m / 2, y0 + rows * grid.cell_m / 2])
         self.pool: queue.SimpleQueue[Workspace] = queue.SimpleQueue()
         self.n_ws = 0
-        self.graph: VisibilityGraph | None = None
 
     @functools.cached_property
     def pg(self) -> PaddedGrid:
@@ -146,10 +186,11 @@ def prepared(scene: Scene, grid: Grid) -> _Prep:
 
 
 class LegCache:
-    """Per-pair leg results and per-point grid connections, reused across `compute_legs` calls.
+    """Per-pair leg results and per-point grid connections, reused across `compute_legs` calls;
+    for the visibility planner, the scene's ExactLegs.
 
     Tied to the first scene, grid and planner it is used with (asserted). Not thread-safe.
-    `hits` / `misses` count pairs served from / added to the cache.
+    `hits` / `misses` count pairs served from / added to the cache (grid planner).
     """
 
     def __init__(self) -> None:
@@ -157,44 +198,86 @@ class LegCache:
         self._grid: Grid | None = None
         self._planner: str | None = None
         self.prep: _Prep | None = None
+        self.exact: ExactLegs | None = None
         self.pairs: dict[tuple[bytes, bytes], tuple[bool, float, np.ndarray | None]] = {}
         self.conn: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}  # cells, costs, labels
         self.lengths: dict[tuple[bytes, bytes], float] = {}  # smoothed leg lengths, by pair key
         self.hits = 0
         self.misses = 0
 
-    def bind(self, scene: Scene, grid: Grid, planner: str) -> _Prep:
+    def bind(self, scene: Scene, grid: Grid | None, planner: str) -> None:
         if self._scene is None:
             self._scene, self._grid, self._planner = scene, grid, planner
-            self.prep = prepared(scene, grid)
         assert self._scene is scene and self._grid is grid and self._planner == planner, (
             "a LegCache serves one scene, grid and planner"
         )
-        assert self.prep is not None
+
+    def grid_prep(self, scene: Scene, grid: Grid) -> _Prep:
+        self.bind(scene, grid, "grid")
+        if self.prep is None:
+            self.prep = prepared(scene, grid)
         return self.prep
+
+    def exact_legs(self, scene: Scene, grid: Grid | None) -> ExactLegs:
+        self.bind(scene, grid, "visibility")
+        if self.exact is None:
+            self.exact = exact_for(scene)
+        return self.exact
 
     def __len__(self) -> int:
         return len(self.pairs)
 
 
+_last_exact: list = [None, None]  # weakref to the last scene and its ExactLegs
+
+
+def exact_for(scene: Scene) -> ExactLegs:
+    """The scene's ExactLegs (the last scene's is kept, like `prepared`)."""
+    s, e = _last_exact
+    if s is not None and s() is scene:
+        return e
+    e = ExactLegs(scene)
+    _last_exact[:] = [weakref.ref(scene), e]
+    return e
+
+
 def compute_legs(
     scene: Scene,
-    grid: Grid,
+    grid: Grid | None,
     points: np.ndarray,
-    planner: Literal["grid", "visibility"] = "grid",
+    planner: Literal["grid", "visibility"] = "visibility",
     search: Literal["astar", "dijkstra"] = "astar",
     workers: int | None = None,
     cache: LegCache | None = None,
+    all_pairs: bool | None = None,
 ) -> Legs:
     """Distances and polylines between all `points`; raises PlanningError with `.unreachable` indices.
 
-    `search`: one weighted A* per pair ("astar", the exact 16-connected free-space cost as heuristic,
-    weight ASTAR_WEIGHT) or one exact multi-target Dijkstra per source ("dijkstra"); `workers`: search
-    threads (default 2); `cache`: a LegCache to reuse per-pair results (see LegCache).
+    `planner`: "visibility" (exact, no grid needed; `all_pairs` None: every pair up to
+    exact_legs.DENSE_MAX_POINTS points, else each point's nearest, see Legs.known) or "grid" (the
+    paper's A*). Grid only: `search`, one weighted A* per pair ("astar", the exact 16-connected
+    free-space cost as heuristic, weight ASTAR_WEIGHT) or one exact multi-target Dijkstra per
+    source ("dijkstra"); `workers`: search threads (default 2). `cache`: a LegCache to reuse results.
     """
+    if planner == "visibility":
+        exact = cache.exact_legs(scene, grid) if cache is not None else exact_for(scene)
+        pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+        dist, straight, known = exact.matrix(pts, all_pairs)
+        return Legs(
+            points=pts,
+            dist=dist,
+            straight=straight,
+            grid_dist=dist,
+            _paths={},
+            _via=None,
+            known=None if known.all() else known,
+            _exact=exact,
+        )
+    if grid is None:
+        raise ValueError("the grid planner needs a grid")
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     m = len(pts)
-    prep = cache.bind(scene, grid, planner) if cache is not None else prepared(scene, grid)
+    prep = cache.grid_prep(scene, grid) if cache is not None else prepared(scene, grid)
     pairs_cache = cache.pairs if cache is not None else {}
     clear = prep.clear
     bad = np.flatnonzero(~clear.points_free(pts)).tolist() if m else []
@@ -226,45 +309,35 @@ def compute_legs(
     paths: dict[tuple[int, int], np.ndarray] = {}
     obst = np.flatnonzero(~straight_u)
     if len(obst):
-        if planner == "visibility":
-            found = _visibility_legs(scene, prep, pts, iu[obst], ju[obst])
-            for (i, j), poly in found.items():
-                paths[(i, j)] = poly
-                dist[i, j] = dist[j, i] = raw_dist[i, j] = raw_dist[j, i] = polyline_length(poly)
-        else:
-            todo = [int(k) for k in obst if miss[k]]
-            fresh = _grid_legs(grid, prep, cache, pts, keys, iu[todo], ju[todo], search, workers)
-            for k, res in zip(todo, fresh, strict=True):
-                entries[k] = res
-            lengths = cache.lengths if cache is not None else {}
-            for k in obst.tolist():
-                i, j = int(iu[k]), int(ju[k])
-                entry = entries[k]
-                assert entry is not None  # every obstructed pair was looked up or searched above
-                _, raw_len, leg = entry
-                if leg is None:
-                    continue
-                ka, kb = keys[i], keys[j]
-                key = _pair_key(ka, kb)
-                length = lengths.get(key)
-                if length is None:
-                    length = lengths[key] = polyline_length(leg)
-                if ka > kb:
-                    leg = leg[::-1]
-                paths[(i, j)] = leg
-                dist[i, j] = dist[j, i] = length
-                raw_dist[i, j] = raw_dist[j, i] = raw_len
+        todo = [int(k) for k in obst if miss[k]]
+        fresh = _grid_legs(grid, prep, cache, pts, keys, iu[todo], ju[todo], search, workers)
+        for k, res in zip(todo, fresh, strict=True):
+            entries[k] = res
+        lengths = cache.lengths if cache is not None else {}
+        for k in obst.tolist():
+            i, j = int(iu[k]), int(ju[k])
+            entry = entries[k]
+            assert entry is not None  # every obstructed pair was looked up or searched above
+            _, raw_len, leg = entry
+            if leg is None:
+                continue
+            ka, kb = keys[i], keys[j]
+            key = _pair_key(ka, kb)
+            length = lengths.get(key)
+            if length is None:
+                length = lengths[key] = polyline_length(leg)
+            if ka > kb:
+                leg = leg[::-1]
+            paths[(i, j)] = leg
+            dist[i, j] = dist[j, i] = length
+            raw_dist[i, j] = raw_dist[j, i] = raw_len
     if cache is not None:
         for k in mi.tolist():
             i, j = int(iu[k]), int(ju[k])
-            ka, kb = keys[i], keys[j]
-            key = _pair_key(ka, kb)
-            if straight_u[k]:
-                pairs_cache[key] = (True, float(eucl[i, j]), None)
-            elif planner == "grid":
-                pairs_cache[key] = entries[k]  # type: ignore[assignment]
-            else:
-                pairs_cache[key] = (False, np.inf, None)  # visibility: only the straight flag is kept
+            key = _pair_key(keys[i], keys[j])
+            pairs_cache[key] = (True, float(eucl[i, j]), None) if straight_u[k] else entries[k]  # type: ignore[assignment]
+    from scipy.sparse.csgraph import shortest_path
+
     closed, via = shortest_path(
         np.where(np.isfinite(dist), dist, 0.0), directed=False, return_predecessors=True
     )
@@ -293,14 +366,31 @@ def _pair_key(ka: bytes, kb: bytes) -> tuple[bytes, bytes]:
     return (ka, kb) if ka <= kb else (kb, ka)
 
 
-def pair_lengths(scene: Scene, grid: Grid, a: np.ndarray, b: np.ndarray, cache: LegCache) -> np.ndarray:
-    """Grid-planner leg lengths a[k] -> b[k] (inf where unreachable) without the all-pairs matrix.
+def pair_lengths(
+    scene: Scene,
+    grid: Grid | None,
+    a: np.ndarray,
+    b: np.ndarray,
+    cache: LegCache,
+    planner: str = "visibility",
+) -> np.ndarray:
+    """Leg lengths a[k] -> b[k] (inf where unreachable) without the all-pairs matrix.
 
     For the few legs a relocation changes on a fixed visiting order (the `plan` screening). The
-    same per-pair results as `compute_legs` (shared through `cache`), but not closed under
-    concatenation, so never shorter than its `dist` for the pair.
+    same per-pair results as `compute_legs` (shared through `cache`); for the grid planner not
+    closed under concatenation, so never shorter than its `dist` for the pair.
     """
-    prep = cache.bind(scene, grid, "grid")
+    if planner == "visibility":
+        exact = cache.exact_legs(scene, grid)
+        a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+        b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+        ok = exact.free.points_free(a) & exact.free.points_free(b)
+        out = np.full(len(a), np.inf)
+        if ok.any():
+            out[ok] = exact.lengths(a[ok], b[ok])[0]
+        return out
+    assert grid is not None
+    prep = cache.grid_prep(scene, grid)
     a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
     b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
     pts, inv = np.unique(np.vstack([a, b]), axis=0, return_inverse=True)
@@ -361,22 +451,6 @@ def _components(adj: np.ndarray) -> np.ndarray:
     from scipy.sparse.csgraph import connected_components
 
     return connected_components(adj, directed=False)[1]
-
-
-def _visibility_legs(
-    scene: Scene, prep: _Prep, pts: np.ndarray, oi: np.ndarray, oj: np.ndarray
-) -> dict[tuple[int, int], np.ndarray]:
-    if prep.graph is None:
-        prep.graph = build_graph(prep.clear, scene.inflated, scene.boundary)
-    need = np.unique(np.concatenate([oi, oj]))
-    vp = shortest_paths(prep.graph, pts[need])
-    pos = {int(k): n for n, k in enumerate(need)}
-    out = {}
-    for i, j in zip(oi, oj, strict=True):
-        p = vp.path(pos[int(i)], pos[int(j)])
-        if p is not None:
-            out[(int(i), int(j))] = p
-    return out
 
 
 def connect(

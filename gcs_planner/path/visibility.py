@@ -1,12 +1,19 @@
-"""Exact any-angle planner: shortest paths on the visibility graph of the inflated obstacles.
+"""Exact any-angle shortest paths: the visibility graph of the inflated obstacles, corners only.
 
 In a polygonal free space a shortest path bends only at convex obstacle corners (and reflex
 boundary corners). Those corners, pushed PUSH_M into free space so that edges along a polygon do
-not touch it, plus the query points are the nodes; an edge joins two nodes when it is tangent at
-both ends (no shortest path turns elsewhere: a numba O(V^2) test with O(E) memory) and exactly
-clear (a numba pass over the ring edges decides every candidate that properly crosses an edge or
-keeps strictly apart from all of them, shapely the near-touching rest, in chunks). Used as a
-planner and as the reference the grid planner is measured against.
+not touch it, are the graph's nodes; an edge joins two corners when it is tangent at both ends (no
+shortest path turns elsewhere: a numba O(V^2) test with O(E) memory) and exactly clear (a numba
+pass over the ring edges in a bucket grid decides every candidate that properly crosses an edge or
+keeps strictly apart from all of them, shapely the near-touching rest).
+
+Query points are not nodes. A point's *sight* is the corners it sees along a line tangent at the
+corner (the only corners a shortest path can leave it for). The distance between two points is
+their straight line when that is clear; otherwise a Dijkstra over the corner graph seeded with the
+source's sight settles corners in order and each settled corner offers its distance plus the
+straight line to every target that sees it; a target is final once the settled distance reaches
+its best offer, so a search stops as soon as its targets are decided (near targets: a small disc
+of the graph). No point-point edge is ever built and nothing per pair is kept but its length.
 """
 
 from __future__ import annotations
@@ -15,7 +22,6 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from numba import njit
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
@@ -28,6 +34,7 @@ from gcs_planner.path.kernel import heap_push, heap_sift_down
 # the true margin disc on arcs (buffer quad_segs 8, 3 m margin) and would otherwise bring a leg
 # hugging an arc inside the independent safety check's 2 cm tolerance.
 PUSH_M = 0.03
+PARALLEL_SOURCES = 64  # searches per call before they are split over two threads (numba, no GIL)
 
 
 @dataclass(frozen=True)
@@ -79,38 +86,46 @@ def corners(inflated: Polygon | MultiPolygon, boundary: Polygon | None, clear: C
         return Corners(z, z, z, z)
     xy, at, prv, nxt = (np.vstack([o[k] for o in out]) for k in range(4))
     ok = clear.points_free(xy) if len(xy) else np.zeros(0, dtype=bool)
-    return Corners(xy[ok], at[ok], prv[ok], nxt[ok])
-
-
-def _tangent(c: Corners, idx: np.ndarray, other: np.ndarray) -> np.ndarray:
-    """The line from corner idx towards `other` keeps both ring neighbours on one side."""
-    d = other - c.at[idx]
-    p = c.prev[idx] - c.at[idx]
-    n = c.next[idx] - c.at[idx]
-    s1 = d[:, 0] * p[:, 1] - d[:, 1] * p[:, 0]
-    s2 = d[:, 0] * n[:, 1] - d[:, 1] * n[:, 0]
-    return s1 * s2 >= -1e-12
+    return Corners(*(np.ascontiguousarray(a, dtype=np.float64) for a in (xy[ok], at[ok], prv[ok], nxt[ok])))
 
 
 def _bitangent_pairs(
-    at: np.ndarray, prv: np.ndarray, nxt: np.ndarray, other: np.ndarray, self_pairs: bool, workers: int = 2
+    at: np.ndarray,
+    prv: np.ndarray,
+    nxt: np.ndarray,
+    other: np.ndarray,
+    self_pairs: bool,
+    workers: int = 2,
+    reach: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (i, j) (i < j when `self_pairs`, else i corner, j other point) tangent at their corners;
-    corner ranges split over threads with equal work (the kernel is numba without the GIL)."""
+    """Pairs (i, j) (i < j when `self_pairs`, else i corner, j other point) tangent at their corners,
+    and (points) within reach[j] of point j; corner ranges split over threads with equal work (the
+    kernel is numba without the GIL)."""
     nv = at.shape[0]
-    if workers < 2 or nv < 2000:
-        return _bitangent_range(at, prv, nxt, other, self_pairs, 0, nv)
+    other = np.ascontiguousarray(other, dtype=np.float64).reshape(-1, 2)
+    r2 = np.full(len(other), np.inf) if reach is None else np.square(np.asarray(reach, dtype=np.float64))
+    if workers < 2 or nv * len(other) < 4_000_000:
+        return _bitangent_range(at, prv, nxt, other, self_pairs, 0, nv, r2)
     # self pairs: row i costs nv - i, so the halves of the triangle split at nv (1 - 1 / sqrt 2)
     cut = int(nv * (1.0 - 2.0**-0.5)) if self_pairs else nv // 2
     with ThreadPoolExecutor(2) as ex:
         parts = list(
-            ex.map(lambda r: _bitangent_range(at, prv, nxt, other, self_pairs, *r), [(0, cut), (cut, nv)])
+            ex.map(
+                lambda r: _bitangent_range(at, prv, nxt, other, self_pairs, r[0], r[1], r2),
+                [(0, cut), (cut, nv)],
+            )
         )
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _tangent(dx, dy, px, py, qx, qy):
+    """The line from a corner along (dx, dy) keeps both ring neighbours (p, q, relative) on one side."""
+    return (dx * py - dy * px) * (dx * qy - dy * qx) >= -1e-12
+
+
 @njit(cache=True, nogil=True)
-def _bitangent_range(at, prv, nxt, other, self_pairs, i0, i1):
+def _bitangent_range(at, prv, nxt, other, self_pairs, i0, i1, r2):
     """The pairs of corners i0 <= i < i1. Two passes (count, fill) so the output is exact-size;
     O(V^2) flops, no O(V^2) memory."""
     no = other.shape[0]
@@ -129,16 +144,14 @@ def _bitangent_range(at, prv, nxt, other, self_pairs, i0, i1):
             for j in range(j0, no):
                 dx = other[j, 0] - ax
                 dy = other[j, 1] - ay
-                if (dx * py - dy * px) * (dx * qy - dy * qx) < -1e-12:
+                if dx * dx + dy * dy > r2[j]:
+                    continue
+                if not _tangent(dx, dy, px, py, qx, qy):
                     continue
                 if self_pairs:
                     bx = other[j, 0]
                     by = other[j, 1]
-                    ux = prv[j, 0] - bx
-                    uy = prv[j, 1] - by
-                    wx = nxt[j, 0] - bx
-                    wy = nxt[j, 1] - by
-                    if (-dx * uy + dy * ux) * (-dx * wy + dy * wx) < -1e-12:
+                    if not _tangent(-dx, -dy, prv[j, 0] - bx, prv[j, 1] - by, nxt[j, 0] - bx, nxt[j, 1] - by):
                         continue
                 if rep == 1:
                     out_i[cnt] = i
@@ -148,44 +161,6 @@ def _bitangent_range(at, prv, nxt, other, self_pairs, i0, i1):
             out_i = np.empty(cnt, dtype=np.int64)
             out_j = np.empty(cnt, dtype=np.int64)
     return out_i, out_j
-
-
-@dataclass(frozen=True)
-class VisibilityGraph:
-    corners: Corners
-    edges: tuple[np.ndarray, np.ndarray, np.ndarray]  # corner-corner (i, j, length)
-    clear: Clearance
-
-
-def build_graph(
-    clear: Clearance, inflated: Polygon | MultiPolygon, boundary: Polygon | None
-) -> VisibilityGraph:
-    c = corners(inflated, boundary, clear)
-    iu, ju = _bitangent_pairs(c.at, c.prev, c.next, c.at, True)
-    vis = _clear_chunked(clear, c.xy[iu], c.xy[ju], ends_free=True)  # corners(): all free
-    iu, ju = iu[vis], ju[vis]
-    return VisibilityGraph(c, (iu, ju, np.hypot(*(c.xy[iu] - c.xy[ju]).T)), clear)
-
-
-@dataclass(frozen=True)
-class VisibilityPaths:
-    """Shortest paths between query points; `dist[i, j]` metres, inf if unreachable."""
-
-    points: np.ndarray
-    dist: np.ndarray
-    pred: np.ndarray  # (m, v + m) scipy predecessors from each query point
-    nodes: np.ndarray  # (v + m, 2) corners then query points
-
-    def path(self, i: int, j: int) -> np.ndarray | None:
-        if not np.isfinite(self.dist[i, j]):
-            return None
-        v0 = len(self.nodes) - len(self.points)
-        k = v0 + j
-        seq = [k]
-        while k != v0 + i:
-            k = int(self.pred[i, k])
-            seq.append(k)
-        return self.nodes[seq[::-1]]
 
 
 def _clear_chunked(
@@ -202,89 +177,281 @@ def _clear_chunked(
     )
 
 
-def shortest_paths(vg: VisibilityGraph, points: np.ndarray) -> VisibilityPaths:
-    """All-pairs shortest paths between `points` (assumed free) through the corner graph."""
-    pts = np.asarray(points, dtype=np.float64)
-    m, v = len(pts), len(vg.corners.xy)
+@dataclass(frozen=True)
+class VisibilityGraph:
+    """The corners and their bitangent clear edges, as (i, j, length) and as a symmetric CSR."""
+
+    corners: Corners
+    edges: tuple[np.ndarray, np.ndarray, np.ndarray]  # corner-corner (i < j, length)
+    clear: Clearance
+    indptr: np.ndarray
+    indices: np.ndarray
+    weights: np.ndarray
+
+    @property
+    def n_corners(self) -> int:
+        return len(self.corners.xy)
+
+
+def build_graph(
+    clear: Clearance, inflated: Polygon | MultiPolygon, boundary: Polygon | None
+) -> VisibilityGraph:
+    c = corners(inflated, boundary, clear)
+    iu, ju = _bitangent_pairs(c.at, c.prev, c.next, c.at, True)
+    vis = _clear_chunked(clear, c.xy[iu], c.xy[ju], ends_free=True)  # corners(): all free
+    iu, ju = iu[vis], ju[vis]
+    w = np.hypot(*(c.xy[iu] - c.xy[ju]).T)
+    v = len(c.xy)
+    src = np.concatenate([iu, ju])
+    dst = np.concatenate([ju, iu])
+    ww = np.concatenate([w, w])
+    order = np.lexsort((dst, src))
+    indptr = np.zeros(v + 1, dtype=np.int64)
+    np.add.at(indptr, src + 1, 1)
+    return VisibilityGraph(
+        corners=c,
+        edges=(iu, ju, w),
+        clear=clear,
+        indptr=np.cumsum(indptr),
+        indices=np.ascontiguousarray(dst[order], dtype=np.int64),
+        weights=np.ascontiguousarray(ww[order], dtype=np.float64),
+    )
+
+
+@dataclass(frozen=True)
+class Sight:
+    """Per point k, the corners ci[ptr[k]:ptr[k+1]] it sees tangentially and the distances to them."""
+
+    ptr: np.ndarray
+    ci: np.ndarray
+    w: np.ndarray
+
+    def of(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        return self.ci[self.ptr[k] : self.ptr[k + 1]], self.w[self.ptr[k] : self.ptr[k + 1]]
+
+
+def sight(vg: VisibilityGraph, pts: np.ndarray, reach: np.ndarray | None = None) -> Sight:
+    """The sight of each point (points assumed free; within reach[k] of point k when given):
+    tangent candidates, then one exact check."""
+    pts = np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 2)
     c = vg.corners
-    rows, cols, w = [vg.edges[0]], [vg.edges[1]], [vg.edges[2]]
-    free = bool(vg.clear.points_free(pts).all()) if m else True
-    if v and m:
-        ci, pi = _bitangent_pairs(c.at, c.prev, c.next, pts, False)
-        vis = _clear_chunked(vg.clear, pts[pi], c.xy[ci], ends_free=free)
-        pi, ci = pi[vis], ci[vis]
-        rows.append(v + pi)
-        cols.append(ci)
-        w.append(np.hypot(*(pts[pi] - c.xy[ci]).T))
-    iu, ju = np.triu_indices(m, k=1)
-    vis = vg.clear.segments_clear(pts[iu], pts[ju], ends_free=free) if len(iu) else np.zeros(0, dtype=bool)
-    rows.append(v + iu[vis])
-    cols.append(v + ju[vis])
-    w.append(np.maximum(np.hypot(*(pts[iu[vis]] - pts[ju[vis]]).T), 1e-12))
-    n = v + m
-    g = sp.coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
-    dist, pred = dijkstra_many(g.maximum(g.T).tocsr(), v + np.arange(m))
-    d = dist[:, v:]
-    same = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) == 0
-    d[same] = 0.0
-    return VisibilityPaths(pts, d, pred, np.vstack([c.xy, pts]))
+    m = len(pts)
+    if m == 0 or vg.n_corners == 0:
+        return Sight(np.zeros(m + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+    ci, pi = _bitangent_pairs(c.at, c.prev, c.next, pts, False, reach=reach)
+    vis = _clear_chunked(vg.clear, pts[pi], c.xy[ci], ends_free=True)
+    ci, pi = ci[vis], pi[vis]
+    order = np.argsort(pi, kind="stable")
+    ci, pi = ci[order], pi[order]
+    ptr = np.zeros(m + 1, dtype=np.int64)
+    np.add.at(ptr, pi + 1, 1)
+    w = np.hypot(*(pts[pi] - c.xy[ci]).T)
+    return Sight(np.cumsum(ptr), np.ascontiguousarray(ci), np.ascontiguousarray(w))
 
 
-def dijkstra_many(g: sp.csr_matrix, sources: np.ndarray, workers: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """(dist, pred) from each source over the symmetric CSR graph `g` (pred -1 at the source and
-    where unreachable). numba without the GIL, sources split over threads: scipy's dijkstra holds
-    the GIL and was half of the visibility planner's time at 2 km."""
-    n = g.shape[0]
-    src = np.ascontiguousarray(sources, dtype=np.int64)
-    dist = np.empty((len(src), n))
-    pred = np.empty((len(src), n), dtype=np.int32)
-    indptr = np.ascontiguousarray(g.indptr, dtype=np.int64)
-    indices = np.ascontiguousarray(g.indices, dtype=np.int64)
-    data = np.ascontiguousarray(g.data, dtype=np.float64)
-    parts = np.array_split(np.arange(len(src)), max(1, min(workers, len(src))))
+def searches(
+    vg: VisibilityGraph,
+    seeds: Sight,
+    arrivals: Sight,
+    tgt_ptr: np.ndarray,
+    tgt: np.ndarray,
+    workers: int = 2,
+) -> np.ndarray:
+    """Corner-graph distances: source q (seeded with seeds.of(q)) to the targets tgt[tgt_ptr[q]:
+    tgt_ptr[q+1]], each an index into `arrivals` (reached from the corners that see it).
 
-    def run(rows: np.ndarray) -> None:
-        if len(rows):
-            a, b = int(rows[0]), int(rows[-1]) + 1
-            _sssp(indptr, indices, data, src[a:b], dist[a:b], pred[a:b])
+    Returns one length per target entry (inf if unreachable through the corners). Sources are
+    independent searches, split over two threads when there are many.
+    """
+    n_src = len(tgt_ptr) - 1
+    out = np.full(len(tgt), np.inf)
+    if n_src == 0 or len(tgt) == 0 or vg.n_corners == 0:
+        return out
+    rev_ptr, rev_pt, rev_w = _reverse(arrivals, vg.n_corners)
+    args = (
+        vg.indptr, vg.indices, vg.weights, seeds.ptr, seeds.ci, seeds.w,
+        np.ascontiguousarray(tgt_ptr, dtype=np.int64), np.ascontiguousarray(tgt, dtype=np.int64),
+        rev_ptr, rev_pt, rev_w, np.int64(len(arrivals.ptr) - 1),
+    )  # fmt: skip
+    pred = np.empty(0, dtype=np.int64)
+    argc = np.empty(0, dtype=np.int64)
+    if workers < 2 or n_src < PARALLEL_SOURCES:
+        _sssp_targets(*args, np.int64(0), np.int64(n_src), out, pred, argc)
+        return out
+    work = np.diff(tgt_ptr) + 1
+    cut = int(np.searchsorted(np.cumsum(work), work.sum() / 2)) + 1
+    cut = min(max(cut, 1), n_src - 1)
+    with ThreadPoolExecutor(2) as ex:
+        list(
+            ex.map(
+                lambda r: _sssp_targets(*args, np.int64(r[0]), np.int64(r[1]), out, pred, argc),
+                [(0, cut), (cut, n_src)],
+            )
+        )
+    return out
 
-    if len(parts) > 1:
-        with ThreadPoolExecutor(len(parts)) as ex:
-            list(ex.map(run, parts))
-    else:
-        run(parts[0])
-    return dist, pred
+
+def search_path(
+    vg: VisibilityGraph, seeds: tuple[np.ndarray, np.ndarray], arrivals: tuple[np.ndarray, np.ndarray]
+) -> tuple[float, np.ndarray]:
+    """One source to one target: (length, corner indices of the path in order); the same search,
+    step for step, as `searches`, so the length is the one the matrix holds."""
+    v = vg.n_corners
+    sc, sw = seeds
+    ac, aw = arrivals
+    one = Sight(np.array([0, len(sc)], dtype=np.int64), np.asarray(sc, np.int64), np.asarray(sw, float))
+    arr = Sight(np.array([0, len(ac)], dtype=np.int64), np.asarray(ac, np.int64), np.asarray(aw, float))
+    rev_ptr, rev_pt, rev_w = _reverse(arr, v)
+    out = np.full(1, np.inf)
+    pred = np.full(max(v, 1), -1, dtype=np.int64)
+    argc = np.full(1, -1, dtype=np.int64)
+    _sssp_targets(
+        vg.indptr, vg.indices, vg.weights, one.ptr, one.ci, one.w, np.array([0, 1], dtype=np.int64),
+        np.zeros(1, dtype=np.int64), rev_ptr, rev_pt, rev_w, np.int64(1), np.int64(0), np.int64(1),
+        out, pred, argc,
+    )  # fmt: skip
+    if not np.isfinite(out[0]):
+        return np.inf, np.zeros(0, dtype=np.int64)
+    chain = [int(argc[0])]
+    while pred[chain[-1]] >= 0:
+        chain.append(int(pred[chain[-1]]))
+    return float(out[0]), np.array(chain[::-1], dtype=np.int64)
+
+
+def _reverse(s: Sight, v: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The sight lists turned round: per corner, the points that see it and their distances."""
+    owner = np.repeat(np.arange(len(s.ptr) - 1, dtype=np.int64), np.diff(s.ptr))
+    order = np.argsort(s.ci, kind="stable")
+    ptr = np.zeros(v + 1, dtype=np.int64)
+    np.add.at(ptr, s.ci + 1, 1)
+    return np.cumsum(ptr), np.ascontiguousarray(owner[order]), np.ascontiguousarray(s.w[order])
 
 
 @njit(cache=True, nogil=True)
-def _sssp(indptr, indices, data, sources, dist, pred):
-    n = indptr.shape[0] - 1
-    cap = indices.shape[0] + 2
+def _sssp_targets(
+    indptr, indices, weights, seed_ptr, seed_c, seed_w, tgt_ptr, tgt, rev_ptr, rev_pt, rev_w, n_pts,
+    q0, q1, out, pred, argc,
+):  # fmt: skip
+    """Sources q0 <= q < q1 (see `searches`). Work arrays are stamped per source, so a search costs
+    what it settles. `pred` / `argc` (when sized) receive the tree and each target's last corner."""
+    v = indptr.shape[0] - 1
+    track = pred.shape[0] == v and v > 0
+    dist = np.empty(v)
+    state = np.zeros(v, dtype=np.int64)  # 2 * gen: open, 2 * gen + 1: settled
+    tmark = np.zeros(n_pts, dtype=np.int64)  # gen: a target of this source; -gen: decided
+    best = np.empty(n_pts)
+    bestc = np.empty(n_pts, dtype=np.int64)
+    cap = indices.shape[0] + seed_c.shape[0] + 2
     hk = np.empty(cap, dtype=np.float64)
     hv = np.empty(cap, dtype=np.int32)
-    done = np.zeros(n, dtype=np.bool_)
-    for q in range(sources.shape[0]):
-        d = dist[q]
-        p = pred[q]
-        d[:] = np.inf
-        p[:] = -1
-        done[:] = False
-        s = sources[q]
-        d[s] = 0.0
-        size = heap_push(hk, hv, 0, 0.0, np.int32(s))
-        while size > 0:
+    for q in range(q0, q1):
+        gen = q - q0 + 1
+        open_s = 2 * gen
+        closed_s = 2 * gen + 1
+        remaining = 0
+        for k in range(tgt_ptr[q], tgt_ptr[q + 1]):
+            t = tgt[k]
+            if tmark[t] != gen:
+                tmark[t] = gen
+                best[t] = np.inf
+                bestc[t] = -1
+                remaining += 1
+        size = 0
+        for e in range(seed_ptr[q], seed_ptr[q + 1]):
+            c = seed_c[e]
+            w = seed_w[e]
+            if state[c] != open_s or w < dist[c]:
+                state[c] = open_s
+                dist[c] = w
+                if track:
+                    pred[c] = -1
+                size = heap_push(hk, hv, size, w, np.int32(c))
+        thr = np.inf
+        # with many targets, rescan them only every `every` settled corners: O(settled) in all
+        every = max(1, (tgt_ptr[q + 1] - tgt_ptr[q]) // 16)
+        since = every
+        while size > 0 and remaining > 0:
             key = hk[0]
             u = np.int64(hv[0])
             size -= 1
             if size > 0:
                 heap_sift_down(hk, hv, 0, size, hk[size], hv[size])
-            if done[u]:
+            if state[u] == closed_s:
                 continue
-            done[u] = True
+            since += 1
+            if key >= thr and since >= every:
+                since = 0
+                thr = np.inf
+                for k in range(tgt_ptr[q], tgt_ptr[q + 1]):
+                    t = tgt[k]
+                    if tmark[t] == gen:
+                        if key >= best[t]:
+                            tmark[t] = -gen
+                            remaining -= 1
+                        elif best[t] < thr:
+                            thr = best[t]
+                if remaining == 0:
+                    break
+            state[u] = closed_s
+            for e in range(rev_ptr[u], rev_ptr[u + 1]):
+                t = rev_pt[e]
+                if tmark[t] == gen:
+                    nd = key + rev_w[e]
+                    if nd < best[t]:
+                        best[t] = nd
+                        bestc[t] = u
+                        if nd < thr:
+                            thr = nd
             for e in range(indptr[u], indptr[u + 1]):
                 w = indices[e]
-                nd = key + data[e]
-                if nd < d[w]:
-                    d[w] = nd
-                    p[w] = np.int32(u)
+                if state[w] == closed_s:
+                    continue
+                nd = key + weights[e]
+                if state[w] != open_s or nd < dist[w]:
+                    state[w] = open_s
+                    dist[w] = nd
+                    if track:
+                        pred[w] = u
                     size = heap_push(hk, hv, size, nd, np.int32(w))
+        for k in range(tgt_ptr[q], tgt_ptr[q + 1]):
+            t = tgt[k]
+            out[k] = best[t]
+            if argc.shape[0] == out.shape[0]:
+                argc[k] = bestc[t]
+
+
+@dataclass(frozen=True)
+class VisibilityPaths:
+    """All-pairs shortest paths between query points (`shortest_paths`); `dist[i, j]` metres."""
+
+    points: np.ndarray
+    dist: np.ndarray
+    graph: VisibilityGraph
+    sights: Sight
+
+    def path(self, i: int, j: int) -> np.ndarray | None:
+        if not np.isfinite(self.dist[i, j]):
+            return None
+        if i == j:
+            return self.points[[i, i]]
+        if self.graph.clear.segments_clear(self.points[i][None], self.points[j][None], ends_free=True)[0]:
+            return self.points[[i, j]]
+        _, chain = search_path(self.graph, self.sights.of(i), self.sights.of(j))
+        return np.vstack([self.points[i], self.graph.corners.xy[chain], self.points[j]])
+
+
+def shortest_paths(vg: VisibilityGraph, points: np.ndarray) -> VisibilityPaths:
+    """All-pairs exact distances between free `points`: straight where clear, else the corner graph."""
+    pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    m = len(pts)
+    iu, ju = np.triu_indices(m, k=1)
+    straight = vg.clear.segments_clear(pts[iu], pts[ju], ends_free=True) if len(iu) else np.zeros(0, bool)
+    d = np.zeros((m, m))
+    d[iu, ju] = np.where(straight, np.hypot(*(pts[iu] - pts[ju]).T), np.inf)
+    s = sight(vg, pts)
+    oi, oj = iu[~straight], ju[~straight]
+    ptr = np.zeros(m + 1, dtype=np.int64)
+    np.add.at(ptr, oi + 1, 1)
+    d[oi, oj] = searches(vg, s, s, np.cumsum(ptr), oj)  # iu is sorted by row: oj is grouped by oi
+    d[ju, iu] = d[iu, ju]
+    return VisibilityPaths(pts, d, vg, s)

@@ -7,6 +7,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from gcs_planner.coverage.pareto import Candidate, choose, default_radii
 from gcs_planner.coverage.screen import screen
 from gcs_planner.field.geojson import Field, load_field
@@ -46,7 +48,7 @@ def plan_field(
     fld = load_field(path, fix=fix)
     mission = fld.mission.overridden(**overrides)
     scene = build_scene(fld, mission)
-    grid = build_grid(scene)
+    grid = planner_grid(scene, options.path_planner)
     cache = PlanCache()
     plan, choice = _plan_with_pick(scene, grid, options, cache, pick, max_coverage_loss, sweep_weight)
     route = to_georoute(plan)
@@ -56,9 +58,15 @@ def plan_field(
     )
 
 
+def planner_grid(scene: Scene, planner: str) -> Grid | None:
+    """The occupancy grid when the Path Planner needs one (the grid planner; the visibility planner
+    and its Coverage Planner work on the exact geometry)."""
+    return build_grid(scene) if planner == "grid" else None
+
+
 def _plan_with_pick(
     scene: Scene,
-    grid: Grid,
+    grid: Grid | None,
     options: PlanOptions,
     cache: PlanCache,
     pick: str,
@@ -67,22 +75,26 @@ def _plan_with_pick(
 ) -> tuple[Plan, dict[str, Any]]:
     """The plan to fly and how it was picked: screen (R, w) on a first plan's order (screen.py),
     pick, plan the pick in full. Where the full plan breaks --max-coverage-loss (it may relocate
-    differently on its own order), or the grid planner is not in use, every candidate is planned
-    in full instead (sweep.py)."""
+    differently on its own order), every candidate is planned in full instead (sweep.py)."""
     plan = plan_route(scene, grid, options, cache)
     if not scene.unreachable.any():
         return plan, {}
     radii = default_radii(scene, scene.mission.search_radius_m, PLAN_SWEEP_STEPS)
     weights = PLAN_WEIGHTS if sweep_weight else (options.d_weight,)
-    if options.path_planner == "grid":
-        nodes = tour_nodes(scene, plan.order)
-        cands = screen(scene, grid, nodes, options.cp_rounds, radii, weights, cache.coverage, cache.legs)
-        best = cands[choose(cands, pick, max_coverage_loss)]
-        if (best.radius_m, best.d_weight) != (plan.search_radius_m, plan.d_weight):
-            opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)
-            plan = plan_route(scene, grid, opts, cache)
-        if max_coverage_loss is None or plan.mean_coverage_loss_pct <= max_coverage_loss + 1e-9:
-            return plan, _choice(pick, max_coverage_loss, best, cands, "screened")
+    planner = options.path_planner
+    metric = cache.metric(scene, grid, planner)
+    nodes = tour_nodes(scene, plan.order)
+
+    def lengths(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return cache.leg_lengths(scene, grid, planner, a, b)
+
+    cands = screen(scene, metric, nodes, options.cp_rounds, radii, weights, lengths)
+    best = cands[choose(cands, pick, max_coverage_loss)]
+    if (best.radius_m, best.d_weight) != (plan.search_radius_m, plan.d_weight):
+        opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)
+        plan = plan_route(scene, grid, opts, cache)
+    if max_coverage_loss is None or plan.mean_coverage_loss_pct <= max_coverage_loss + 1e-9:
+        return plan, _choice(pick, max_coverage_loss, best, cands, "screened")
     cands = sweep(scene, grid, options, radii, weights, cache=cache)
     best = cands[choose(cands, pick, max_coverage_loss)]
     opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)

@@ -17,19 +17,16 @@ from typing import Literal
 
 import numpy as np
 
+from gcs_planner.coverage.candidates import FieldCache
 from gcs_planner.coverage.lens import coverage_loss_pct
-from gcs_planner.coverage.rounds import (
-    CoverageCache,
-    nearest_visits,
-    relocate_pass,
-    relocation_candidates,
-)
+from gcs_planner.coverage.metric import ExactMetric, GridMetric, Metric
+from gcs_planner.coverage.rounds import nearest_visits, relocate_pass, relocation_candidates
 from gcs_planner.errors import PlanningError
 from gcs_planner.field.grid import Grid
 from gcs_planner.field.nodes import node_points
 from gcs_planner.field.scene import Scene
-from gcs_planner.path.legs import LegCache, Legs, compute_legs
-from gcs_planner.route import Route, RouteOptions, solve_route
+from gcs_planner.path.legs import LegCache, Legs, compute_legs, pair_lengths
+from gcs_planner.route import Route, RouteOptions, refine_route, solve_route
 
 PathPlanner = Literal["grid", "visibility"]
 
@@ -40,7 +37,7 @@ class PlanOptions:
 
     seed: int = 0
     time_limit_s: float = 10.0
-    path_planner: PathPlanner = "grid"
+    path_planner: PathPlanner = "visibility"
     search_radius_m: float | None = None
     d_weight: float = 1.0  # weight on the offset d in a + b + w * d (1: the paper's rule)
     cp_rounds: int = 4  # bound on CP <-> RP alternations
@@ -49,21 +46,40 @@ class PlanOptions:
 
 
 class PlanCache:
-    """What repeated plans of one scene share: legs by point pair, distance fields, reachability."""
+    """What repeated plans of one scene share: legs (per pair or per point), the Coverage Planner's
+    metric (distance fields or the same exact legs), routes by matrix."""
 
     def __init__(self) -> None:
         self.legs = LegCache()
-        self.coverage = CoverageCache()
+        self.fields = FieldCache()
+        self._metric: Metric | None = None
         self._routes: dict[bytes, Route] = {}
+
+    def metric(self, scene: Scene, grid: Grid | None, planner: PathPlanner) -> Metric:
+        """The Coverage Planner's metric for the Path Planner in use (built once)."""
+        if self._metric is None:
+            if planner == "visibility":
+                self._metric = ExactMetric(scene, self.legs.exact_legs(scene, grid))
+            else:
+                assert grid is not None, "the grid planner needs a grid"
+                self._metric = GridMetric(scene, grid, self.fields)
+        return self._metric
+
+    def leg_lengths(
+        self, scene: Scene, grid: Grid | None, planner: PathPlanner, a: np.ndarray, b: np.ndarray
+    ):
+        """Lengths of the legs a[k] -> b[k] the Path Planner would fly (no matrix)."""
+        return pair_lengths(scene, grid, a, b, self.legs, planner)
 
     def route(
         self, dist: np.ndarray, finish: int, options: RouteOptions, initial: np.ndarray | None = None
     ) -> Route:
         """solve_route, memoised on the matrix: sweep candidates often arrive at the same points."""
-        seed = b"" if initial is None else np.asarray(initial, dtype=np.int64).tobytes()
-        key = hashlib.blake2b(
-            dist.tobytes() + repr((finish, options)).encode() + seed, digest_size=16
-        ).digest()
+        h = hashlib.blake2b(np.ascontiguousarray(dist, dtype=np.float64).data, digest_size=16)
+        h.update(repr((finish, options)).encode())
+        if initial is not None:
+            h.update(np.asarray(initial, dtype=np.int64).tobytes())
+        key = h.digest()
         got = self._routes.get(key)
         if got is None:
             got = self._routes[key] = solve_route(dist, 0, finish, options, initial)
@@ -75,7 +91,7 @@ class Plan:
     """A planned route in ENU. Checkpoint arrays are indexed like `scene.points`."""
 
     scene: Scene
-    grid: Grid
+    grid: Grid | None  # None: the visibility planner needs no grid
     order: np.ndarray  # checkpoint indices in visiting order
     visit_xy: np.ndarray  # (n, 2) the point flown to for each checkpoint
     relocated: np.ndarray  # (n,) bool
@@ -131,7 +147,7 @@ def assemble(legs: Legs, node_order: np.ndarray, first: int) -> tuple[np.ndarray
 
 
 def plan_route(
-    scene: Scene, grid: Grid, options: PlanOptions = PlanOptions(), cache: PlanCache | None = None
+    scene: Scene, grid: Grid | None, options: PlanOptions = PlanOptions(), cache: PlanCache | None = None
 ) -> Plan:
     """Plan the field: RP on obstacle-aware distances, PP legs, CP relocations until stable."""
     t0 = time.perf_counter()
@@ -139,36 +155,36 @@ def plan_route(
     ropts = replace(options.route, seed=options.seed, time_limit_s=options.time_limit_s)
     n = len(scene.points)
     radius = scene.mission.search_radius_m if options.search_radius_m is None else options.search_radius_m
+    metric = cache.metric(scene, grid, options.path_planner)
 
     base, finish, first = node_points(scene, scene.points)
     sl_route = cache.route(euclidean(base), finish, ropts)
     sl_order = route_checkpoints(sl_route, first)
 
-    cands = relocation_candidates(scene, grid, radius, cache.coverage)
+    cands = relocation_candidates(scene, metric, radius)
     visit = nearest_visits(scene, cands)
 
     legs = _legs(scene, grid, visit, options.path_planner, cache)
-    route = cache.route(legs.dist, finish, ropts)
+    route = _route(legs, finish, ropts, cache)
     rounds = 0
     for rounds in range(1, options.cp_rounds + 1):
         if not cands:
             rounds = 0
             break
-        moved = relocate_pass(
-            scene, grid, np.asarray(route.order), first, visit, cands, options.d_weight, cache.coverage.fields
-        )
+        moved = relocate_pass(scene, metric, np.asarray(route.order), first, visit, cands, options.d_weight)
         if not moved:
             break
         legs = _legs(scene, grid, visit, options.path_planner, cache)
-        route = cache.route(legs.dist, finish, ropts)
+        route = _route(legs, finish, ropts, cache)
 
     # The paper's sequence (straight-line TSP, then detours) on the same matrix: the GA can stall
     # above it on large obstacle-aware matrices (the estate field), so it is then run again with that
     # order in its population; the tool never flies a longer route than the paper's method would.
     paper_nodes = np.asarray(cache.route(euclidean(node_points(scene, visit)[0]), finish, ropts).order)
+    legs.resolve(paper_nodes[:-1], paper_nodes[1:])
     paper_matrix_len = float(legs.dist[paper_nodes[:-1], paper_nodes[1:]].sum())
     if paper_matrix_len < route.length - 1e-9:
-        route = cache.route(legs.dist, finish, ropts, initial=paper_nodes)
+        route = _route(legs, finish, ropts, cache, initial=paper_nodes)
     node_order = np.asarray(route.order)
     if paper_matrix_len < route.length - 1e-9:
         node_order = paper_nodes  # a guard: the seeded GA never returns worse than its seed
@@ -204,7 +220,19 @@ def plan_route(
     )
 
 
-def _legs(scene: Scene, grid: Grid, visit: np.ndarray, planner: PathPlanner, cache: PlanCache) -> Legs:
+def _route(
+    legs: Legs, finish: int, options: RouteOptions, cache: PlanCache, initial: np.ndarray | None = None
+) -> Route:
+    """The GA's route on the matrix, then every leg it flies made exact: where one was only a lower
+    bound (Legs.known) its true length goes in and 2-opt / Or-opt repair the order, until the route
+    uses exact legs only; its length is then what it flies."""
+    route = cache.route(legs.dist, finish, options, initial)
+    while legs.resolve(route.order[:-1], route.order[1:]):
+        route = refine_route(legs.dist, route.order, 0, finish, options)
+    return route
+
+
+def _legs(scene: Scene, grid: Grid | None, visit: np.ndarray, planner: PathPlanner, cache: PlanCache) -> Legs:
     points, _finish, first = node_points(scene, visit)
     try:
         return compute_legs(scene, grid, points, planner, cache=cache.legs)

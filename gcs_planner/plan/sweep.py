@@ -25,7 +25,7 @@ _SHARED: dict[str, object] = {}
 
 
 def _evaluate(job: tuple[float, float]) -> tuple[float, float, float, float, float, Plan]:
-    scene, grid = cast(Scene, _SHARED["scene"]), cast(Grid, _SHARED["grid"])
+    scene, grid = cast(Scene, _SHARED["scene"]), cast(Grid | None, _SHARED["grid"])
     options, cache = cast(PlanOptions, _SHARED["options"]), cast(PlanCache, _SHARED["cache"])
     radius, weight = job
     opts = replace(options, search_radius_m=radius, d_weight=weight, paper_mode=False)
@@ -41,7 +41,7 @@ def _evaluate_remote(job: tuple[float, float]) -> tuple[float, float, float, flo
 
 def sweep(
     scene: Scene,
-    grid: Grid,
+    grid: Grid | None,
     options: PlanOptions,
     radii: np.ndarray,
     weights: tuple[float, ...] = DEFAULT_WEIGHTS,

@@ -241,6 +241,33 @@ def solve_with(
     return _as_route(d, order, generations, stopped_by)
 
 
+def refine_route(
+    dist: np.ndarray, order: np.ndarray, start: int, finish: int, options: RouteOptions = DEFAULT_OPTIONS
+) -> Route:
+    """`order` (start..finish) improved by 2-opt and Or-opt on `dist` until no move in the neighbour
+    lists gains: the repair after some matrix entries the order uses turned out longer."""
+    d, start, finish = checked_matrix(dist, start, finish)
+    n = d.shape[0]
+    if (
+        trivial_route(d, start, finish) is not None
+        or n - (1 if start == finish else 2) <= options.exact_max_middle
+    ):
+        return solve_with(d, start, finish, options, paper=False)
+    tour = _seed_tour(order, n, start, finish).copy()
+    pos = np.empty(n, dtype=np.int64)
+    pos[tour] = np.arange(n)
+    work_d, eps = _working_matrix(d, start, finish)
+    neigh = neighbour_lists(work_d, options.neighbours)
+    local_search(
+        tour, pos, work_d, neigh, np.arange(n, dtype=np.int64), np.int64(n), np.empty(n, dtype=np.int64),
+        np.zeros(n, dtype=np.bool_), eps, options.or_opt,
+    )  # fmt: skip
+    out = np.concatenate((tour, [start])) if start == finish else tour
+    if out[0] != start or out[-1] != finish:
+        raise AssertionError(f"route planner bug: invalid refined order {out.tolist()}")
+    return _as_route(d, out, 0, "refined")
+
+
 def _random_population(pop: np.ndarray, pos: np.ndarray, start: int, finish: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     n = pop.shape[1]

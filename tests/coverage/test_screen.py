@@ -31,9 +31,9 @@ def test_pair_lengths_are_the_matrix_legs() -> None:
     scene = build_scene(make_field(pts, obstacles))
     grid = build_grid(scene)
     nodes = np.vstack([scene.start[None], scene.points])
-    legs = compute_legs(scene, grid, nodes)
+    legs = compute_legs(scene, grid, nodes, planner="grid")
     iu, ju = np.triu_indices(len(nodes), 1)
-    got = pair_lengths(scene, grid, nodes[iu], nodes[ju], LegCache())
+    got = pair_lengths(scene, grid, nodes[iu], nodes[ju], LegCache(), planner="grid")
     assert np.all(got >= legs.dist[iu, ju] - 1e-9)
     straight = legs.straight[iu, ju]
     np.testing.assert_allclose(got[straight], np.hypot(*(nodes[iu] - nodes[ju]).T)[straight])
@@ -45,12 +45,27 @@ def test_pair_lengths_are_the_matrix_legs() -> None:
         assert polyline_length(legs.path(int(iu[k]), int(ju[k]))) == pytest.approx(got[k])
     # a shared cache gives the same answer, reversed pairs too
     cache = LegCache()
-    compute_legs(scene, grid, nodes, cache=cache)
-    np.testing.assert_array_equal(pair_lengths(scene, grid, nodes[ju], nodes[iu], cache), got)
+    compute_legs(scene, grid, nodes, cache=cache, planner="grid")
+    np.testing.assert_array_equal(pair_lengths(scene, grid, nodes[ju], nodes[iu], cache, planner="grid"), got)
 
 
+def test_exact_pair_lengths_are_the_matrix_legs() -> None:
+    """Visibility planner: the screening's legs are the matrix's, either way round."""
+    obstacles = [circle(40, 40, 10), circle(75, 30, 8), circle(30, 80, 12)]
+    pts = [(40, 60), (40, 15), (90, 40), (10, 80), (55, 85), (75, 5)]
+    scene = build_scene(make_field(pts, obstacles))
+    nodes = np.vstack([scene.start[None], scene.points])
+    cache = LegCache()
+    legs = compute_legs(scene, None, nodes, cache=cache)
+    iu, ju = np.triu_indices(len(nodes), 1)
+    assert (~legs.straight[iu, ju]).sum() >= 4
+    np.testing.assert_allclose(pair_lengths(scene, None, nodes[iu], nodes[ju], LegCache()), legs.dist[iu, ju])
+    np.testing.assert_allclose(pair_lengths(scene, None, nodes[ju], nodes[iu], cache), legs.dist[iu, ju])
+
+
+@pytest.mark.parametrize("planner", ["visibility", "grid"])
 @pytest.mark.parametrize("which", ["crowns", "scenario2"])
-def test_screen_tracks_the_full_sweep(which: str) -> None:
+def test_screen_tracks_the_full_sweep(which: str, planner: str) -> None:
     if which == "crowns":
         fld = crown_field()
     else:
@@ -58,15 +73,21 @@ def test_screen_tracks_the_full_sweep(which: str) -> None:
 
         fld = load_field(MISSIONS / "scenario2.geojson")
     scene = build_scene(fld)
-    grid = build_grid(scene)
-    opts = PlanOptions(time_limit_s=3.0)
+    grid = pipeline.planner_grid(scene, planner)
+    opts = PlanOptions(time_limit_s=3.0, path_planner=planner)  # type: ignore[arg-type]
     cache = PlanCache()
     base = plan_route(scene, grid, opts, cache)
     nodes = tour_nodes(scene, base.order)
     assert nodes[0] == 0 and len(nodes) == len(scene.points) + 2
     radii = default_radii(scene, scene.mission.search_radius_m, pipeline.PLAN_SWEEP_STEPS)
     screened = screen(
-        scene, grid, nodes, opts.cp_rounds, radii, pipeline.PLAN_WEIGHTS, cache.coverage, cache.legs
+        scene,
+        cache.metric(scene, grid, opts.path_planner),
+        nodes,
+        opts.cp_rounds,
+        radii,
+        pipeline.PLAN_WEIGHTS,
+        lambda a, b: cache.leg_lengths(scene, grid, opts.path_planner, a, b),
     )
     full = sweep(scene, grid, opts, radii, pipeline.PLAN_WEIGHTS, workers=1)
     assert [(c.radius_m, c.d_weight) for c in screened] == [(c.radius_m, c.d_weight) for c in full]

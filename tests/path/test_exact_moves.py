@@ -101,7 +101,7 @@ def test_a_gap_the_raster_closes_is_threaded() -> None:
     assert free[rc[0, 0], rc[0, 1]] and free[rc[1, 0], rc[1, 1]]
     _, conservative = astar(grid.blocked, rc[0], rc[1])
     legs_mod._last[:] = [None, None, None]
-    legs = compute_legs(scene, grid, pts)
+    legs = compute_legs(scene, grid, pts, planner="grid")
     ref = compute_legs(scene, grid, pts, planner="visibility")
     assert ref.dist[0, 1] < 25.0  # through the gap (24 m straight); round the wall is > 40 m
     assert conservative * grid.cell_m > 40.0  # the conservative cells only go round

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import shapely
 from fieldkit import make_scene
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon, box
 
@@ -54,7 +54,7 @@ def test_square_obstacle_analytic() -> None:
     assert vp.dist[0, 1] == pytest.approx(around, abs=EXACT_TOL)
     assert vp.dist[0, 2] == pytest.approx(30 * math.sqrt(2))  # clear of the corner (-10, 10)
     grid = build_grid(scene, cell_m=1.0)
-    legs = compute_legs(scene, grid, pts)
+    legs = compute_legs(scene, grid, pts, planner="grid")
     assert not legs.straight[0, 1] and legs.straight[1, 2]
     assert legs.dist[0, 1] == pytest.approx(around, rel=0.01)
     ref = compute_legs(scene, grid, pts, planner="visibility")
@@ -68,7 +68,7 @@ def test_boundary_is_a_constraint() -> None:
     pts = np.array([[50.0, 10.0], [10.0, 50.0]])
     scene = make_scene([], field, pts)
     grid = build_grid(scene, cell_m=1.0)
-    legs = compute_legs(scene, grid, pts)
+    legs = compute_legs(scene, grid, pts, planner="grid")
     ref = compute_legs(scene, grid, pts, planner="visibility")
     exact = 2 * math.hypot(30, 10)
     assert ref.dist[0, 1] == pytest.approx(exact, abs=EXACT_TOL)
@@ -81,12 +81,12 @@ def test_fig4_narrow_passage_is_used() -> None:
     o1, o2 = box(-10, 1.5, 10, 30), box(-10, -30, 10, -1.5)
     pts = np.array([[-40.0, 0.0], [40.0, 0.0]])
     scene = make_scene([o1, o2], None, pts)
-    legs = compute_legs(scene, build_grid(scene, cell_m=0.5), pts)
+    legs = compute_legs(scene, build_grid(scene, cell_m=0.5), pts, planner="grid")
     assert legs.straight[0, 1] and legs.dist[0, 1] == pytest.approx(80.0)
     # passage off the straight line: the leg still threads it, far shorter than going round
     o1, o2 = box(-10, 6.5, 10, 40), box(-10, -30, 10, 3.5)
     scene = make_scene([o1, o2], None, pts)
-    legs = compute_legs(scene, build_grid(scene, cell_m=0.5), pts)
+    legs = compute_legs(scene, build_grid(scene, cell_m=0.5), pts, planner="grid")
     assert not legs.straight[0, 1]
     assert legs.dist[0, 1] == pytest.approx(2 * math.hypot(30, 3.5) + 20, rel=0.01)  # round: 105 m
     check_legs(scene, legs)
@@ -97,7 +97,7 @@ def test_fig4_overlapping_obstacles_take_the_shorter_side() -> None:
     o1, o2 = box(-10, -5, 10, 40), box(-5, -12, 15, 10)
     pts = np.array([[-40.0, 0.0], [40.0, 0.0]])
     scene = make_scene([o1, o2], None, pts)
-    legs = compute_legs(scene, build_grid(scene, cell_m=1.0), pts)
+    legs = compute_legs(scene, build_grid(scene, cell_m=1.0), pts, planner="grid")
     path = legs.path(0, 1)
     assert path[:, 1].min() < -12 and path[:, 1].max() <= 0.5
     ref = compute_legs(scene, build_grid(scene, cell_m=1.0), pts, planner="visibility")
@@ -110,10 +110,10 @@ def test_unreachable_points_are_named() -> None:
     pts = np.array([[-40.0, 0.0], [0.0, 0.0], [40.0, 0.0], [0.0, 17.0]])
     scene = make_scene([ring], box(-60, -60, 60, 60), pts)
     with pytest.raises(PlanningError) as err:
-        compute_legs(scene, build_grid(scene, cell_m=1.0), pts)
+        compute_legs(scene, build_grid(scene, cell_m=1.0), pts, planner="grid")
     assert err.value.unreachable == [3]  # type: ignore[attr-defined]  # inside the ring's wall
     with pytest.raises(PlanningError) as err:
-        compute_legs(scene, build_grid(scene, cell_m=1.0), pts[[0, 2, 1]])
+        compute_legs(scene, build_grid(scene, cell_m=1.0), pts[[0, 2, 1]], planner="grid")
     assert err.value.unreachable == [2]  # type: ignore[attr-defined]  # enclosed by the ring
     with pytest.raises(PlanningError):
         compute_legs(scene, build_grid(scene, cell_m=1.0), pts[[0, 2, 1]], planner="visibility")
@@ -126,7 +126,7 @@ def test_point_in_blocked_cell_connects_to_grid() -> None:
     scene = make_scene([o], None, pts)
     grid = build_grid(scene, cell_m=1.0)
     assert grid.blocked[tuple(grid.cells(pts[:1])[0])]
-    legs = compute_legs(scene, grid, pts)
+    legs = compute_legs(scene, grid, pts, planner="grid")
     ref = compute_legs(scene, grid, pts, planner="visibility")
     check_legs(scene, legs, ref)
     assert legs.dist[0, 1] <= ref.dist[0, 1] * 1.03
@@ -162,7 +162,7 @@ def test_random_fields_legs_are_clear_and_near_optimal(case) -> None:
         return
     grid = build_grid(scene, cell_m=cell)
     try:
-        legs = compute_legs(scene, grid, scene.points)
+        legs = compute_legs(scene, grid, scene.points, planner="grid")
     except PlanningError as exc:
         # only a point the grid cannot reach may fail; the exact planner must agree it is hard to reach
         assert exc.unreachable  # type: ignore[attr-defined]
@@ -205,8 +205,8 @@ def test_leg_cache_gives_identical_results(search: str) -> None:
     grid = build_grid(scene, cell_m=1.0)
     pts = scene.points.copy()
     cache = LegCache()
-    first = compute_legs(scene, grid, pts, search=search, cache=cache)
-    assert_same_legs(first, compute_legs(scene, grid, pts, search=search))
+    first = compute_legs(scene, grid, pts, search=search, cache=cache, planner="grid")
+    assert_same_legs(first, compute_legs(scene, grid, pts, search=search, planner="grid"))
     m = len(pts)
     assert cache.misses == m * (m - 1) // 2 and cache.hits == 0
     # a re-plan: two points moved (to other free points), the order shuffled
@@ -214,13 +214,13 @@ def test_leg_cache_gives_identical_results(search: str) -> None:
     moved[[2, 5]] = bench_like_scene(3, n_points=m + 2).points[[m, m + 1]]
     moved = moved[np.random.default_rng(0).permutation(m)]
     before = cache.misses
-    again = compute_legs(scene, grid, moved, search=search, cache=cache)
+    again = compute_legs(scene, grid, moved, search=search, cache=cache, planner="grid")
     assert cache.misses - before <= 2 * (m - 1)  # only the pairs with a moved point are new
-    fresh = compute_legs(scene, grid, moved, search=search)
+    fresh = compute_legs(scene, grid, moved, search=search, planner="grid")
     assert_same_legs(again, fresh)
     check_legs(scene, again)
     with pytest.raises(AssertionError):
-        compute_legs(scene, build_grid(scene, cell_m=1.0), moved, cache=cache)  # another grid
+        compute_legs(scene, build_grid(scene, cell_m=1.0), moved, cache=cache, planner="grid")  # another grid
 
 
 def test_leg_cache_visibility_planner() -> None:
@@ -239,7 +239,7 @@ def test_dijkstra_and_astar_legs_agree(seed: int) -> None:
     grid = build_grid(scene, cell_m=1.0)
     ref = compute_legs(scene, grid, scene.points, planner="visibility")
     for search in ("astar", "dijkstra"):
-        legs = compute_legs(scene, grid, scene.points, search=search, workers=1)
+        legs = compute_legs(scene, grid, scene.points, search=search, workers=1, planner="grid")
         check_legs(scene, legs, ref)
         assert np.all(legs.dist <= ref.dist * 1.03 + 1e-9)
 
@@ -281,30 +281,94 @@ def test_classified_checks_with_free_ends_match_shapely() -> None:
     assert set(np.unique(rel).tolist()) <= {MISSES, CROSSES, UNSURE}
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_dijkstra_many_matches_scipy(seed: int) -> None:
-    """The visibility planner's numba Dijkstra against scipy's, distances and valid predecessors."""
+def assert_near_reference(dist: np.ndarray, ref: np.ndarray) -> None:
+    assert np.all(dist >= ref - 1e-9)
+    assert np.all(dist <= ref + 0.03), np.max(dist - ref)  # a bug costs metres, the push centimetres
+
+
+def explicit_graph_reference(scene: Scene, pts: np.ndarray) -> np.ndarray:
+    """All-pairs distances by scipy's Dijkstra on the whole visibility graph written out: corners and
+    points as nodes, every clear corner-corner, point-corner and point-point segment as an edge
+    (no tangent filtering, no early stopping, nothing shared with the planner but the corners).
+
+    It may be a little shorter than the planner's bitangent graph (a centimetre or two: with the
+    corners pushed 3 cm out, a chord between pushed corners of a many-sided crown can be clear where
+    the corner itself is not tangent), never longer. (Through a gap narrower than the push, e.g.
+    two polygonal crowns drawn just touching, it finds a way the planner never takes.)"""
     import scipy.sparse as sp
     from scipy.sparse.csgraph import dijkstra
 
-    from gcs_planner.path.visibility import dijkstra_many
+    from gcs_planner.path.visibility import corners
 
-    rng = np.random.default_rng(seed)
-    n, e = 300, 900 + 300 * seed
-    r, c = rng.integers(0, n, e), rng.integers(0, n, e)
-    keep = r != c
-    g = sp.coo_matrix((rng.random(keep.sum()) + 0.01, (r[keep], c[keep])), shape=(n, n)).tocsr()
-    g = g.maximum(g.T).tocsr()
-    src = rng.choice(n, 25, replace=False)
-    dist, pred = dijkstra_many(g, src)
-    ref = dijkstra(g, directed=False, indices=src)
-    np.testing.assert_allclose(dist, ref, rtol=1e-12, atol=1e-12)
-    dense = g.toarray()
-    for q, s in enumerate(src):
-        for t in np.flatnonzero(np.isfinite(dist[q]))[:40]:
-            total, k = 0.0, int(t)
-            while k != s:
-                total += dense[pred[q, k], k]
-                k = int(pred[q, k])
-            assert total == pytest.approx(dist[q, t])
-        assert np.all(pred[q][~np.isfinite(dist[q])] == -1)
+    clear = Clearance.from_scene(scene)
+    nodes = np.vstack([corners(scene.inflated, scene.boundary, clear).xy, pts])
+    n = len(nodes)
+    iu, ju = np.triu_indices(n, k=1)
+    ok = clear.lines_clear(shapely.linestrings(np.stack([nodes[iu], nodes[ju]], axis=1)))
+    w = np.maximum(np.hypot(*(nodes[iu] - nodes[ju]).T), 1e-12)[ok]
+    g = sp.coo_matrix((w, (iu[ok], ju[ok])), shape=(n, n)).tocsr()
+    m = len(pts)
+    d = dijkstra(g, directed=False, indices=np.arange(n - m, n))[:, n - m :]
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_visibility_matches_the_written_out_graph(seed: int) -> None:
+    """Corner-graph searches seeded by sight, with early stopping, against scipy on the full graph."""
+    scene = bench_like_scene(20 + seed, n_points=25)
+    legs = compute_legs(scene, None, scene.points)
+    ref = explicit_graph_reference(scene, scene.points)
+    assert_near_reference(legs.dist, ref)
+    assert (~legs.straight).sum() > 20  # the field makes the searches work
+    check_legs(scene, legs)
+
+
+@st.composite
+def round_fields(draw):
+    """Round obstacles with many vertices, touching pairs and narrow gaps, a boundary with a hole."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**31 - 1)))
+    obs: list[Polygon] = []
+    for _ in range(draw(st.integers(1, 5))):
+        x, y = rng.uniform(15, 105, 2)
+        r = rng.uniform(2, 12)
+        obs.append(Point(x, y).buffer(r, quad_segs=int(rng.integers(8, 33))))
+        if rng.random() < 0.4:  # a partner: overlapping (touching crowns once inflated) or 0.1-1.5 m apart
+            gap = rng.choice([-0.3, -1.0, rng.uniform(0.1, 1.5)])
+            ang = rng.uniform(0, 2 * np.pi)
+            r2 = rng.uniform(2, 8)
+            c2 = np.array([x, y]) + (r + r2 + gap) * np.array([np.cos(ang), np.sin(ang)])
+            obs.append(Point(*c2).buffer(r2, quad_segs=16))
+    outer = box(0, 0, 120, 120)
+    boundary = outer.difference(box(50, 0, 70, 25)) if rng.random() < 0.5 else outer
+    if rng.random() < 0.3:
+        boundary = Polygon(boundary.exterior.coords, [box(100, 100, 110, 110).exterior.coords])
+    scene = make_scene(obs, boundary, np.zeros((1, 2)))
+    parts = [*shapely.get_parts(scene.inflated), boundary.boundary]
+    gaps = [a.distance(b) for k, a in enumerate(parts) for b in parts[k + 1 :]]
+    assume(all(g == 0.0 or g > 0.1 for g in gaps))  # no gap narrower than the corners' push (see above)
+    clear = Clearance.from_scene(scene)
+    cand = rng.uniform(1, 119, (300, 2))
+    return make_scene(obs, boundary, cand[clear.points_free(cand)][: draw(st.integers(3, 12))])
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(round_fields())
+def test_random_round_fields_match_the_reference(scene) -> None:
+    ref = explicit_graph_reference(scene, scene.points)
+    try:
+        legs = compute_legs(scene, None, scene.points)
+    except PlanningError as exc:
+        bad = exc.unreachable  # type: ignore[attr-defined]
+        assert all(not np.isfinite(ref[b]).all() for b in bad)
+        return
+    assert_near_reference(legs.dist, ref)
+    check_legs(scene, legs)
+    near = compute_legs(scene, None, scene.points, all_pairs=False)  # a point's nearest pairs only
+    assert near.known is None or near.known.any()
+    known = np.ones_like(near.dist, dtype=bool) if near.known is None else near.known
+    np.testing.assert_allclose(near.dist[known], legs.dist[known], rtol=1e-12, atol=1e-9)
+    assert np.all(near.dist <= legs.dist + 1e-9)  # the rest: straight-line lower bounds
+    iu, ju = np.triu_indices(len(scene.points), 1)
+    near.resolve(iu, ju)
+    np.testing.assert_allclose(near.dist, legs.dist, rtol=1e-12, atol=1e-9)

@@ -25,7 +25,7 @@ def test_walled_yard_and_deep_crown_are_named() -> None:
         mission={"coverage_radius_m": 10, "search_radius_m": 5},
     )
     scene = build_scene(fld)
-    problems = reachability_problems(scene, build_grid(scene))
+    problems = reachability_problems(scene)
     assert len(problems) == 2
     assert "('C1'): checkpoint is enclosed" in problems[0]
     assert "('C3'): checkpoint is under an obstacle with no reachable free point within 20 m" in problems[1]
@@ -61,7 +61,7 @@ def test_validate_passes_exactly_when_plan_can_fly(case) -> None:
     except GcsError:
         return  # a checkpoint landed outside the field's rules: not this test's business
     grid = build_grid(scene)
-    problems = reachability_problems(scene, grid)
+    problems = reachability_problems(scene)
     event("cut off" if problems else "reachable")
     try:
         plan_route(scene, grid, FAST)

@@ -28,6 +28,8 @@ DENSE_MAX_POINTS = 600  # every pair exact up to this many points (~180 k pairs)
 NEAR_PAIRS = 16  # beyond: the exact legs of each point's nearest this many points
 NEAR_REACH = 3.0  # ... looking for corners within this many times the k-th nearest's distance
 NEAR_REACH_MIN_M = 100.0  # (at least this far); longer legs are searched again with every corner
+LEG_REACH = 2.0  # single legs: corners within this many times the straight line of either end first
+LEG_REACH_MIN_M = 30.0
 ROW_CACHE = 4096  # rows (one moved point against the first point set) kept for re-plans
 
 
@@ -116,7 +118,10 @@ class ExactLegs:
 
     def lengths(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(length, straight) of the legs a[k] -> b[k], remembered by the two points' coordinates
-        (the Coverage Planner asks for the same legs again across rounds and sweep candidates)."""
+        (the Coverage Planner asks for the same legs again across rounds and sweep candidates).
+
+        Corners are looked for within LEG_REACH times a leg's straight line (plus LEG_REACH_MIN_M)
+        of its ends first; the legs that turn out longer are searched again with every corner."""
         a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1, 2)
         b = np.ascontiguousarray(b, dtype=np.float64).reshape(-1, 2)
         keys = [_pair_key(p.tobytes(), q.tobytes()) for p, q in zip(a, b, strict=True)]
@@ -131,8 +136,12 @@ class ExactLegs:
                 length[k], st[k] = got
         if todo:
             t = np.array(todo, dtype=np.int64)
+            reach = LEG_REACH * np.hypot(*(a[t] - b[t]).T) + LEG_REACH_MIN_M
             got_l, got_s = self.pair_lengths(
-                np.vstack([a[t], b[t]]), np.arange(len(t)), len(t) + np.arange(len(t))
+                np.vstack([a[t], b[t]]),
+                np.arange(len(t)),
+                len(t) + np.arange(len(t)),
+                np.concatenate([reach, reach]),
             )
             length[t], st[t] = got_l, got_s
             for k, x, y in zip(todo, got_l.tolist(), got_s.tolist(), strict=True):

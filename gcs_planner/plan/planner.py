@@ -174,22 +174,28 @@ def plan_route(
         moved = relocate_pass(scene, metric, np.asarray(route.order), first, visit, cands, options.d_weight)
         if not moved:
             break
+        # only the relocated points moved (by at most R): the order is repaired around them by the
+        # GA's own local search rather than searched again from scratch
         legs = _legs(scene, grid, visit, options.path_planner, cache)
-        route = _route(legs, finish, ropts, cache)
+        route = _route(legs, finish, ropts, cache, repair=route.order)
 
     # The paper's sequence (straight-line TSP, then detours) on the same matrix: the GA can stall
     # above it on large obstacle-aware matrices (the estate field), so it is then run again with that
     # order in its population; the tool never flies a longer route than the paper's method would.
-    paper_nodes = np.asarray(cache.route(euclidean(node_points(scene, visit)[0]), finish, ropts).order)
-    legs.resolve(paper_nodes[:-1], paper_nodes[1:])
-    paper_matrix_len = float(legs.dist[paper_nodes[:-1], paper_nodes[1:]].sum())
-    if paper_matrix_len < route.length - 1e-9:
-        route = _route(legs, finish, ropts, cache, initial=paper_nodes)
+    # (Sweep candidates skip it: only their objectives count; the pick is planned again with it.)
     node_order = np.asarray(route.order)
-    if paper_matrix_len < route.length - 1e-9:
-        node_order = paper_nodes  # a guard: the seeded GA never returns worse than its seed
+    paper_nodes = None
+    if options.paper_mode:
+        paper_nodes = np.asarray(cache.route(euclidean(node_points(scene, visit)[0]), finish, ropts).order)
+        legs.resolve(paper_nodes[:-1], paper_nodes[1:])
+        paper_matrix_len = float(legs.dist[paper_nodes[:-1], paper_nodes[1:]].sum())
+        if paper_matrix_len < route.length - 1e-9:
+            route = _route(legs, finish, ropts, cache, initial=paper_nodes)
+        node_order = np.asarray(route.order)
+        if paper_matrix_len < route.length - 1e-9:
+            node_order = paper_nodes  # a guard: the seeded GA never returns worse than its seed
     path, vertex, length = assemble(legs, node_order, first)
-    paper_len = assemble(legs, paper_nodes, first)[2] if options.paper_mode else None
+    paper_len = assemble(legs, paper_nodes, first)[2] if paper_nodes is not None else None
     offset = np.hypot(*(visit - scene.points).T)
     relocated = np.zeros(n, dtype=bool)
     relocated[list(cands)] = True
@@ -221,12 +227,21 @@ def plan_route(
 
 
 def _route(
-    legs: Legs, finish: int, options: RouteOptions, cache: PlanCache, initial: np.ndarray | None = None
+    legs: Legs,
+    finish: int,
+    options: RouteOptions,
+    cache: PlanCache,
+    initial: np.ndarray | None = None,
+    repair: np.ndarray | None = None,
 ) -> Route:
-    """The GA's route on the matrix, then every leg it flies made exact: where one was only a lower
-    bound (Legs.known) its true length goes in and 2-opt / Or-opt repair the order, until the route
-    uses exact legs only; its length is then what it flies."""
-    route = cache.route(legs.dist, finish, options, initial)
+    """The GA's route on the matrix (or `repair`, an order 2-opt / Or-opt improve), then every leg it
+    flies made exact: where one was only a lower bound (Legs.known) its true length goes in and the
+    local search repairs the order, until the route uses exact legs only; its length is then what
+    it flies."""
+    if repair is None:
+        route = cache.route(legs.dist, finish, options, initial)
+    else:
+        route = refine_route(legs.dist, repair, 0, finish, options)
     while legs.resolve(route.order[:-1], route.order[1:]):
         route = refine_route(legs.dist, route.order, 0, finish, options)
     return route

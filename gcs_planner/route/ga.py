@@ -58,8 +58,8 @@ def _nn_tour(dist, start, finish, noise, tour, pos, used):
 
 
 @njit(inline="always")
-def _restart(pop, pos, lens, dist, neigh, best, lo, hi, kicks, touched, queue, in_queue, eps, use_ls, or_opt,
-             tmp):  # fmt: skip
+def _restart(pop, pos, lens, exact, dist, neigh, best, lo, hi, kicks, touched, queue, in_queue, eps, use_ls,
+             or_opt, tmp):  # fmt: skip
     """A stalled population restarts from copies of its best, each kicked by several double bridges."""
     for m in range(pop.shape[0]):
         if m == best:
@@ -69,19 +69,22 @@ def _restart(pop, pos, lens, dist, neigh, best, lo, hi, kicks, touched, queue, i
         # np.int64 rather than literals: a literal argument makes numba compile another specialization
         count = np.int64(0)
         for _ in range(kicks):
-            count += mutate(pop[m], pos[m], np.int64(BRIDGE), lo, hi, np.int64(0), touched[count:], tmp)
+            c, _d = mutate(pop[m], pos[m], np.int64(BRIDGE), lo, hi, np.int64(0), touched[count:], tmp, dist)
+            count += c
         if use_ls:
             local_search(pop[m], pos[m], dist, neigh, touched, count, queue, in_queue, eps, or_opt)
         lens[m] = tour_length(pop[m], dist)
+        exact[m] = True
 
 
 @njit(cache=True)
-def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
+def _ga(pop, pos, lens, exact, dist, neigh, ints, reals, state, order):
     """The one compiled entry point (fewer entries, shorter cold start).
 
     ints = [start, finish or -1, lo, hi, group, window, n_ops, use_ls, or_opt, seed, max_gens,
     stall_limit, nn_init, regroup_every, restart_every, restart_kicks, seeded]; reals = [crossover rate, eps,
-    nn noise]; state = [generation, stall, best member, started] and `order` (the grouping) persist
+    nn noise]; state = [generation, stall, best member, started], `order` (the grouping) and `exact`
+    (lens[m] summed over the tour rather than carried from its parent by the changed edges) persist
     between calls, so splitting a run into chunks never changes its result.
     """
     n = dist.shape[0]
@@ -112,8 +115,8 @@ def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
             break
         best_before = lens[state[2]]
         if ints[14] > 0 and state[1] > 0 and state[1] % ints[14] == 0:
-            _restart(pop, pos, lens, dist, neigh, state[2], lo, hi, ints[15], touched, queue, in_queue, eps,
-                     use_ls, or_opt, tmp)  # fmt: skip
+            _restart(pop, pos, lens, exact, dist, neigh, state[2], lo, hi, ints[15], touched, queue, in_queue,
+                     eps, use_ls, or_opt, tmp)  # fmt: skip
         if state[0] % ints[13] == 0:
             order[:] = np.random.permutation(n_pop)
         for g in range(n_pop // group):
@@ -126,7 +129,8 @@ def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
             for m in members:
                 if m == b:
                     continue
-                if cross_rate > 0.0 and np.random.random() < cross_rate:
+                crossed = cross_rate > 0.0 and np.random.random() < cross_rate
+                if crossed:
                     other = np.random.randint(n_pop - 1)
                     if other >= m:
                         other += 1
@@ -147,18 +151,33 @@ def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
                             touched[count] = u
                             touched[count + 1] = v
                             count += 2
+                    length = 0.0
                 else:
                     pop[m][:] = pop[b]
                     pos[m][:] = pos[b]
-                    count = mutate(pop[m], pos[m], kid % n_ops, lo, hi, window, touched, tmp)
+                    count, delta = mutate(pop[m], pos[m], kid % n_ops, lo, hi, window, touched, tmp, dist)
+                    length = lens[b] + delta
                 if use_ls:
-                    local_search(pop[m], pos[m], dist, neigh, touched, count, queue, in_queue, eps, or_opt)
-                lens[m] = tour_length(pop[m], dist)
+                    length -= local_search(
+                        pop[m], pos[m], dist, neigh, touched, count, queue, in_queue, eps, or_opt
+                    )
+                if crossed:
+                    lens[m] = tour_length(pop[m], dist)
+                    exact[m] = True
+                else:  # the parent's length and the edges the kick and the repair changed
+                    lens[m] = length
+                    exact[m] = False
                 kid += 1
-        best = state[2]
-        for m in range(n_pop):
-            if lens[m] < lens[best]:
-                best = m
+        # the best by carried lengths, summed again before it counts (rounding must not fake progress)
+        while True:
+            best = state[2]
+            for m in range(n_pop):
+                if lens[m] < lens[best]:
+                    best = m
+            if exact[best]:
+                break
+            lens[best] = tour_length(pop[best], dist)
+            exact[best] = True
         if lens[best] < best_before - eps:
             state[1] = 0
         else:
@@ -167,9 +186,16 @@ def _ga(pop, pos, lens, dist, neigh, ints, reals, state, order):
         state[0] += 1
 
 
+STALL_PER_NODE = 6
+STALL_CAP = 6000  # idle generations at most (reached at 1000 nodes)
+
+
 def default_stall(n: int) -> int:
-    """Stall budget in generations, growing with n because each improvement gets rarer per kick."""
-    return int(max(500, 6 * n))
+    """Stall budget in generations: growing with n because each improvement gets rarer per kick, up to
+    STALL_CAP, so that at thousands of nodes the run ends on this deterministic rule in seconds rather
+    than on the wall-clock cap (a generation costs O(n) there; 6000 idle ones put a 3000-node route
+    within ~0.3 % of the best the GA finds with no limit)."""
+    return int(max(500, min(STALL_PER_NODE * n, STALL_CAP)))
 
 
 def _working_matrix(dist: np.ndarray, start: int, finish: int) -> tuple[np.ndarray, float]:
@@ -315,6 +341,7 @@ def _run_ga(
     pop = np.empty((options.population, n), dtype=np.int64)
     pos = np.empty_like(pop)
     lens = np.empty(options.population, dtype=np.float64)
+    exact = np.ones(options.population, dtype=np.bool_)
     if paper:
         _random_population(pop, pos, start, finish, options.seed)
     if seed_tour is not None:
@@ -342,7 +369,7 @@ def _run_ga(
             break
         ints[10] = min(chunk, max_gens - state[0])
         c0 = time.perf_counter()
-        _ga(pop, pos, lens, work_d, neigh, ints, reals, state, order)
+        _ga(pop, pos, lens, exact, work_d, neigh, ints, reals, state, order)
         spent = time.perf_counter() - c0
         left = options.time_limit_s - (time.perf_counter() - t0)
         budget = max(min(CHUNK_SECONDS, left), 1e-3)

@@ -70,7 +70,8 @@ def _try_2opt(a, tour, pos, dist, neigh, eps, touched):
             d = tour[(pos[c] + 1) % n] if direction == 0 else tour[(pos[c] - 1) % n]
             if c == b or d == a:
                 continue
-            if g1 + dist[c, d] - dist[b, d] > eps:
+            gain = g1 + dist[c, d] - dist[b, d]
+            if gain > eps:
                 if direction == 0:
                     _reverse_path(tour, pos, pos[b], pos[c])
                 else:
@@ -79,8 +80,8 @@ def _try_2opt(a, tour, pos, dist, neigh, eps, touched):
                 touched[1] = b
                 touched[2] = c
                 touched[3] = d
-                return 4
-    return 0
+                return 4, gain
+    return 0, 0.0
 
 
 @njit(cache=True)
@@ -141,7 +142,8 @@ def _try_oropt(a, tour, pos, dist, neigh, eps, touched):
                     e = tour[(pos[c] + 1) % n]
                     if c != p:
                         other = s2 if end == 0 else s1
-                        if g1 + dist[c, e] - dist[other, e] > eps:
+                        gain = g1 + dist[c, e] - dist[other, e]
+                        if gain > eps:
                             _move_segment(tour, pos, p, s1, s2, nx, c, e, end == 1)
                             touched[0] = p
                             touched[1] = nx
@@ -149,12 +151,13 @@ def _try_oropt(a, tour, pos, dist, neigh, eps, touched):
                             touched[3] = s2
                             touched[4] = c
                             touched[5] = e
-                            return 6
+                            return 6, gain
                     # target edge pred(c) -> c
                     b = tour[(pos[c] - 1) % n]
                     if c != nx:
                         other = s2 if end == 0 else s1
-                        if g1 + dist[b, c] - dist[b, other] > eps:
+                        gain = g1 + dist[b, c] - dist[b, other]
+                        if gain > eps:
                             _move_segment(tour, pos, p, s1, s2, nx, b, c, end == 0)
                             touched[0] = p
                             touched[1] = nx
@@ -162,13 +165,14 @@ def _try_oropt(a, tour, pos, dist, neigh, eps, touched):
                             touched[3] = s2
                             touched[4] = b
                             touched[5] = c
-                            return 6
-    return 0
+                            return 6, gain
+    return 0, 0.0
 
 
 @njit(cache=True)
 def local_search(tour, pos, dist, neigh, seeds, count, queue, in_queue, eps, or_opt):
-    """Improve `tour` in place, looking first at the cities `seeds[:count]` (`in_queue` all False on entry).
+    """Improve `tour` in place, looking first at the cities `seeds[:count]` (`in_queue` all False on entry);
+    returns the length removed.
 
     Only queued cities are examined (don't-look bits), so repairing a small kick costs little.
     """
@@ -183,24 +187,27 @@ def local_search(tour, pos, dist, neigh, seeds, count, queue, in_queue, eps, or_
             queue[m] = x
             m += 1
     count = m
+    total = 0.0
     if n < 4:
         for i in range(count):
             in_queue[queue[i]] = False
-        return
+        return total
     while count > 0:
         a = queue[head]
         head = (head + 1) % n
         count -= 1
         in_queue[a] = False
         while True:
-            moved = _try_2opt(a, tour, pos, dist, neigh, eps, touched)
+            moved, gain = _try_2opt(a, tour, pos, dist, neigh, eps, touched)
             if moved == 0 and or_opt:
-                moved = _try_oropt(a, tour, pos, dist, neigh, eps, touched)
+                moved, gain = _try_oropt(a, tour, pos, dist, neigh, eps, touched)
             if moved == 0:
                 break
+            total += gain
             for t in range(moved):
                 x = touched[t]
                 if x != a and not in_queue[x]:
                     in_queue[x] = True
                     queue[(head + count) % n] = x
                     count += 1
+    return total

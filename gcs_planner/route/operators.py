@@ -2,7 +2,8 @@
 
 Genes at positions lo..hi move; the fixed start (position 0) and, for an open path, the finish
 (position n-1) never do.  Each operator reports the cities whose tour edges changed, so local
-search only has to look there.
+search only has to look there, and the change of the tour's length (from the few edges it
+replaces: the matrix is symmetric), so a child is priced without summing its n edges.
 """
 
 from __future__ import annotations
@@ -32,10 +33,12 @@ def _mark(tour, touched, count, p):
 
 
 @njit(cache=True)
-def mutate(tour, pos, op, lo, hi, window, touched, tmp):
-    """Apply `op` between random points of lo..hi; write changed cities to `touched`, return how many."""
+def mutate(tour, pos, op, lo, hi, window, touched, tmp, dist):
+    """Apply `op` between random points of lo..hi; write changed cities to `touched`; return how
+    many, and the change of the tour's length on the symmetric matrix `dist`."""
+    n = tour.shape[0]
     if hi - lo < 1:
-        return 0
+        return 0, 0.0
     if op == BRIDGE and hi - lo < 2:
         op = SWAP
     if op == BRIDGE:
@@ -43,6 +46,8 @@ def mutate(tour, pos, op, lo, hi, window, touched, tmp):
         top = hi if window <= 0 else min(hi, i + window)
         j = np.random.randint(i + 1, top)
         k = np.random.randint(j, top + 1)
+        p, a0, a1, b0, b1, z = tour[i - 1], tour[i], tour[j - 1], tour[j], tour[k], tour[(k + 1) % n]
+        delta = dist[p, b0] + dist[b1, a0] + dist[a1, z] - dist[p, a0] - dist[a1, b0] - dist[b1, z]
         m = 0
         for q in range(j, k + 1):
             tmp[m] = tour[q]
@@ -56,8 +61,21 @@ def mutate(tour, pos, op, lo, hi, window, touched, tmp):
         c = _mark(tour, touched, 0, i)
         c = _mark(tour, touched, c, i + k - j)
         c = _mark(tour, touched, c, i + k - j + 1)
-        return _mark(tour, touched, c, k)
+        return _mark(tour, touched, c, k), delta
     i, j = _two_points(lo, hi, window)
+    a, x, y, e = tour[i - 1], tour[i], tour[j], tour[(j + 1) % n]
+    if op == SWAP:
+        if j == i + 1:
+            delta = dist[a, y] + dist[x, e] - dist[a, x] - dist[y, e]
+        else:
+            b, c = tour[i + 1], tour[j - 1]
+            delta = dist[a, y] + dist[y, b] + dist[c, x] + dist[x, e] - dist[a, x] - dist[x, b] - dist[c, y]
+            delta -= dist[y, e]
+    elif op == FLIP:
+        delta = dist[a, y] + dist[x, e] - dist[a, x] - dist[y, e]
+    else:
+        b = tour[i + 1]
+        delta = dist[a, b] + dist[y, x] + dist[x, e] - dist[a, x] - dist[x, b] - dist[y, e]
     if op == SWAP:
         a = tour[i]
         tour[i] = tour[j]
@@ -83,7 +101,7 @@ def mutate(tour, pos, op, lo, hi, window, touched, tmp):
             pos[tour[q]] = q
     c = _mark(tour, touched, 0, i)
     c = _mark(tour, touched, c, j - 1)
-    return _mark(tour, touched, c, j)
+    return _mark(tour, touched, c, j), delta
 
 
 @njit(cache=True)

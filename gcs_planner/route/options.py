@@ -14,8 +14,8 @@ class RouteOptions:
     """Knobs of the route GA.
 
     The stop is deterministic for a given seed: no better route for `stall_generations` generations
-    (None: max(500, 6 n)) or `max_generations`.  `time_limit_s` is only a safety cap: a run that hits it
-    (see `Route.stopped_by`) may differ from run to run.
+    (None: max(500, 6 n), at most 6000) or `max_generations`.  `time_limit_s` is only a safety cap: a
+    run that hits it (see `Route.stopped_by`) may differ from run to run.
 
     population / group_size: groups are drawn at random every `regroup_every` generations; each group's
     best survives and its other members are replaced by its mutated children (swap, flip, slide, double

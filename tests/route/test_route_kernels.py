@@ -105,15 +105,36 @@ def test_forced_edge_keeps_open_path_ends(seed: int) -> None:
     assert tour[0] == start and tour[-1] == finish
 
 
+@pytest.mark.parametrize("window", [0, 10])
 @pytest.mark.parametrize("op", range(4))
-def test_mutations_keep_fixed_genes(op: int) -> None:
+def test_mutations_keep_fixed_genes_and_price_the_change(op: int, window: int) -> None:
     n = 40
+    d = matrix(n, op, False)
     tour = np.arange(n, dtype=np.int64)
     pos = tour.copy()
     touched = np.empty(12, dtype=np.int64)
-    for _ in range(200):
-        count = mutate(tour, pos, op, 1, n - 2, 10, touched, np.empty(n, dtype=np.int64))
+    hi = n - 2 if window else n - 1  # an open path's finish stays; a closed tour moves every middle gene
+    for _ in range(300):
+        before = tour_length(tour, d)
+        count, delta = mutate(tour, pos, op, 1, hi, window, touched, np.empty(n, dtype=np.int64), d)
         assert 0 < count <= 12
-        assert tour[0] == 0 and tour[-1] == n - 1
+        assert tour[0] == 0 and (hi == n - 1 or tour[-1] == n - 1)
         assert np.array_equal(np.sort(tour), np.arange(n))
         assert np.array_equal(pos[tour], np.arange(n))
+        assert tour_length(tour, d) == pytest.approx(before + delta, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_local_search_returns_what_it_removed(seed: int) -> None:
+    n = 60
+    d = matrix(n, seed, seed % 2 == 0)
+    tour = np.random.default_rng(seed).permutation(n).astype(np.int64)
+    pos = np.empty(n, dtype=np.int64)
+    pos[tour] = np.arange(n)
+    before = tour_length(tour, d)
+    gain = local_search(
+        tour, pos, d, neighbour_lists(d, 8), np.arange(n, dtype=np.int64), n, np.empty(n, dtype=np.int64),
+        np.zeros(n, dtype=np.bool_), 1e-9, True,
+    )  # fmt: skip
+    assert gain > 0
+    assert tour_length(tour, d) == pytest.approx(before - gain, abs=1e-9)

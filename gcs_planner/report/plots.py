@@ -16,13 +16,20 @@ from matplotlib.figure import Figure
 from gcs_planner.field.grid import Grid
 from gcs_planner.field.scene import Scene
 
+LABEL_MAX = 150  # checkpoints labelled (names, visit order) up to this many; beyond, text would hide the map
 
-def _polys(ax: Axes, geom, **style) -> None:
-    for part in getattr(geom, "geoms", [geom]):
-        if part.is_empty:
-            continue
-        x, y = part.exterior.xy
-        ax.fill(x, y, **style)
+
+def _polys(ax: Axes, geoms, **style) -> None:
+    """Polygon exteriors as one collection (one artist, not one patch per obstacle)."""
+    from matplotlib.collections import PolyCollection
+
+    rings = []
+    for geom in geoms if isinstance(geoms, (list, tuple)) else [geoms]:
+        for part in getattr(geom, "geoms", [geom]):
+            if not part.is_empty:
+                rings.append(np.asarray(part.exterior.coords))
+    if rings:
+        ax.add_collection(PolyCollection(rings, closed=True, **style), autolim=True)
 
 
 def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: bool = True) -> None:
@@ -41,8 +48,7 @@ def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: b
             zorder=0,
         )
     _polys(ax, scene.inflated, facecolor="none", edgecolor="tab:orange", linestyle="--", linewidth=0.8)
-    for poly in scene.obstacles:
-        _polys(ax, poly, facecolor="tab:green", alpha=0.55, edgecolor="darkgreen", linewidth=0.8)
+    _polys(ax, list(scene.obstacles), facecolor="tab:green", alpha=0.55, edgecolor="darkgreen", linewidth=0.8)
     if scene.boundary is not None:
         x, y = scene.boundary.exterior.xy
         ax.plot(x, y, color="black", linewidth=1.2)
@@ -50,7 +56,7 @@ def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: b
     bad = scene.unreachable
     ax.scatter(pts[~bad, 0], pts[~bad, 1], s=14, color="tab:blue", zorder=3)
     ax.scatter(pts[bad, 0], pts[bad, 1], s=22, color="tab:red", marker="x", zorder=3)
-    if label_points:
+    if label_points and len(pts) <= LABEL_MAX:
         for (x, y), name in zip(pts, scene.names, strict=True):
             ax.annotate(name, (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6)
     ax.scatter([scene.start[0]], [scene.start[1]], s=70, marker="^", color="black", zorder=4, label="start")
@@ -103,7 +109,7 @@ def plot_route(plan, path: Path, title: str = "") -> None:
         nodes[:, 0], nodes[:, 1], linestyle=":", color="grey", linewidth=1.0, label="RP only (straight lines)"
     )
     ax.plot(plan.path[:, 0], plan.path[:, 1], color="tab:blue", linewidth=1.4, label="RP + PP + CP")
-    for k, i in enumerate(plan.order):
+    for k, i in enumerate(plan.order if len(plan.order) <= LABEL_MAX else []):
         x, y = plan.visit_xy[i]
         ax.annotate(
             f"{k + 1}:{scene.names[i]}", (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6

@@ -372,3 +372,38 @@ def test_random_round_fields_match_the_reference(scene) -> None:
     iu, ju = np.triu_indices(len(scene.points), 1)
     near.resolve(iu, ju)
     np.testing.assert_allclose(near.dist, legs.dist, rtol=1e-12, atol=1e-9)
+
+
+def test_exact_legs_reuse_across_moved_points() -> None:
+    """A re-plan that moves some points reuses the first matrix and the rows of points seen before;
+    the result is the one a fresh ExactLegs computes."""
+    from gcs_planner.path.exact_legs import ExactLegs
+
+    scene = bench_like_scene(8, n_points=14)
+    extra = bench_like_scene(8, n_points=20).points[14:]
+    shared = ExactLegs(scene)
+    first = shared.matrix(scene.points)
+    for k in range(3):
+        moved = scene.points.copy()
+        moved[[1, 5 + k]] = extra[[2 * k, 2 * k + 1]]
+        again = shared.matrix(moved)
+        fresh = ExactLegs(scene).matrix(moved)
+        for x, y in zip(again, fresh, strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(shared.matrix(scene.points)[0], first[0])
+
+
+def test_near_pairs_behind_a_long_wall_are_searched_with_every_corner(monkeypatch) -> None:
+    """Two near points either side of a 400 m wall: their leg leaves the corners' first reach (a few
+    times their nearest distances), so it is searched again with every corner: still exact."""
+    wall = box(-2, -200, 2, 200)
+    pts = np.array([[-4.0, 0.0], [4.0, 0.0], [-4.0, 60.0], [4.0, 60.0], [-4.0, -70.0], [4.0, -70.0]])
+    scene = make_scene([wall], box(-300, -300, 300, 300), pts)
+    from gcs_planner.path import exact_legs
+
+    monkeypatch.setattr(exact_legs, "NEAR_PAIRS", 1)
+    near = compute_legs(scene, None, pts, all_pairs=False)
+    dense = compute_legs(scene, None, pts, all_pairs=True)
+    assert near.known is not None and near.known[0, 1] and not near.straight[0, 1]
+    assert dense.dist[0, 1] > 400
+    np.testing.assert_allclose(near.dist[near.known], dense.dist[near.known], rtol=1e-12)

@@ -277,3 +277,24 @@ def test_a_good_seed_is_kept() -> None:
 def test_bad_seed_is_refused(initial: list[int], words: str) -> None:
     with pytest.raises(ValueError, match=words):
         solve_route(euclid(5, 1), 0, 0, GA_ONLY, initial=np.array(initial))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_refine_route_reaches_a_local_optimum_and_keeps_the_ends(seed: int) -> None:
+    """The repair after some legs turned out longer: from any order to one no 2-opt move improves."""
+    from gcs_planner.route import refine_route
+
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(0, 100, (25, 2))
+    d = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1))
+    finish = 0 if seed % 2 else 24
+    middle = [i for i in range(25) if i not in (0, finish)]
+    order = np.array([0, *rng.permutation(middle), finish])
+    before = d[order[:-1], order[1:]].sum()
+    r = refine_route(d, order, 0, finish)
+    assert r.order[0] == 0 and r.order[-1] == finish and sorted(set(r.order.tolist())) == list(range(25))
+    assert r.length <= before and r.length == pytest.approx(d[r.order[:-1], r.order[1:]].sum())
+    t = r.order
+    for i in range(len(t) - 3):
+        for j in range(i + 2, len(t) - 1):
+            assert d[t[i], t[i + 1]] + d[t[j], t[j + 1]] <= d[t[i], t[j]] + d[t[i + 1], t[j + 1]] + 1e-7

@@ -1,20 +1,50 @@
-"""Console-script entry point: the app with every command group registered."""
+"""Console-script entry point: the app with its command groups registered.
+
+A group's module registers its commands on `app` when imported. `gcs-plan CMD ...` imports only
+the group that defines CMD (each group has two or more commands, so the app keeps its subcommands),
+so `validate` does not pay for the flight commands' imports; anything else (`--help`, no command,
+an unknown name) imports every group, listed in this order. `from gcs_planner.cli.main import app`
+(tests, embedding) gets the app with every group.
+"""
 
 from __future__ import annotations
 
 import importlib
 import sys
+from typing import Any
 
-from gcs_planner.cli.app import app
+from gcs_planner.cli import app as _app
 
-# Each module registers its commands on `app` when imported; --help lists them in this order.
 COMMAND_GROUPS = ("field_commands", "plan_commands", "fly_commands")
-for _group in COMMAND_GROUPS:
-    importlib.import_module(f"gcs_planner.cli.{_group}")
+GROUP_OF = {
+    "validate": "field_commands",
+    "show": "field_commands",
+    "plan": "plan_commands",
+    "export": "plan_commands",
+    "pareto": "plan_commands",
+    "upload": "fly_commands",
+    "sitl": "fly_commands",
+}
+
+
+def register(argv: list[str]) -> None:
+    """Import the command group(s) the command line needs."""
+    name = next((a for a in argv if not a.startswith("-")), None)
+    groups = (GROUP_OF[name],) if name in GROUP_OF else COMMAND_GROUPS
+    for group in groups:
+        importlib.import_module(f"gcs_planner.cli.{group}")
 
 
 def main() -> None:
-    app(prog_name="gcs-plan")
+    register(sys.argv[1:])
+    _app.app(prog_name="gcs-plan")
+
+
+def __getattr__(name: str) -> Any:
+    if name == "app":
+        register([])
+        return _app.app
+    raise AttributeError(name)
 
 
 if __name__ == "__main__":

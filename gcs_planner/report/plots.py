@@ -5,12 +5,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from gcs_planner.field.grid import Grid
@@ -69,9 +66,17 @@ def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: b
     ax.set_ylabel("north (m)")
 
 
+def _figure(size: tuple[float, float]) -> tuple[Figure, Axes]:
+    """An Agg figure without pyplot: no backend resolution or figure manager (a quarter of a
+    second of `plan`'s start), and nothing to close."""
+    fig = Figure(figsize=size, dpi=110)
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot()
+
+
 def new_figure() -> tuple[Figure, Axes]:
     # fixed margins: bbox_inches="tight" would draw the figure twice (a third of `plan`'s output time)
-    fig, ax = plt.subplots(figsize=(9, 9), dpi=110)
+    fig, ax = _figure((9, 9))
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.95)
     return fig, ax
 
@@ -82,7 +87,6 @@ def save(fig: Figure, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.png")
     fig.savefig(tmp)
-    plt.close(fig)
     os.replace(tmp, path)
 
 
@@ -132,7 +136,7 @@ def plot_route(plan, path: Path, title: str = "") -> None:
 
 def plot_pareto(cands, chosen: int, path: Path, title: str = "") -> None:
     """The paper's Fig. 16: every candidate, the non-dominated front highlighted, the pick marked."""
-    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=110)
+    fig, ax = _figure((8, 5.5))
     length = np.array([c.path_length_m for c in cands])
     loss = np.array([c.coverage_loss_pct for c in cands])
     front = np.array([not c.dominated for c in cands])

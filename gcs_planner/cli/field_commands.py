@@ -28,17 +28,16 @@ def validate(field: FieldArg, **opts: Any) -> None:
     one line per problem if it is bad."""
     from gcs_planner.errors import FieldError
     from gcs_planner.field.grid import build_grid
-    from gcs_planner.plan.pipeline import coverable_scene
-    from gcs_planner.plan.reachability import reachability_problems
+    from gcs_planner.plan.reachability import coverable_scene, reachability_problems
     from gcs_planner.report.console import field_summary
 
     check_options(opts)
     _fld, scene = load_scene(field, opts["fix"], **mission_values(opts))
     grid = build_grid(scene)
-    problems = reachability_problems(scene, grid)
+    problems = reachability_problems(scene)
     if problems:
         raise FieldError(problems)
-    _scene, _dropped, notes = coverable_scene(scene, grid, opts["strict"])
+    _scene, _dropped, notes = coverable_scene(scene, opts["strict"])
     typer.echo(field_summary(field, scene, grid, notes))
 
 

@@ -168,9 +168,9 @@ def pareto(
 
     from gcs_planner.cli.progress import progress_printer
     from gcs_planner.coverage.pareto import DEFAULT_WEIGHTS, choose, default_radii
-    from gcs_planner.field.grid import build_grid
     from gcs_planner.mission.files import check_set, write_set
-    from gcs_planner.plan.pipeline import coverable_scene
+    from gcs_planner.plan.pipeline import planner_grid
+    from gcs_planner.plan.reachability import coverable_scene
     from gcs_planner.plan.sweep import sweep
     from gcs_planner.report.map_html import render_map_html
     from gcs_planner.report.map_layers import pareto_map
@@ -183,8 +183,8 @@ def pareto(
     check_set(output, ("pareto.json", "pareto.png", "map.html"))
     pick, max_coverage_loss = opts["pick"], opts["max_coverage_loss"]
     fld, scene = load_scene(field, opts["fix"], **mission_values(opts))
-    grid = build_grid(scene)
-    scene, dropped, notes = coverable_scene(scene, grid, opts["strict"])
+    grid = planner_grid(scene, options.path_planner)
+    scene, dropped, notes = coverable_scene(scene, opts["strict"])
     echo_warnings(fld.warnings + tuple(notes))
     radii = default_radii(scene, r_max_m, r_steps)
     with progress_printer("sweep") as progress:

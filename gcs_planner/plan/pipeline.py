@@ -11,15 +11,14 @@ import numpy as np
 
 from gcs_planner.coverage.pareto import Candidate, choose, default_radii
 from gcs_planner.coverage.screen import screen
-from gcs_planner.errors import FieldError
-from gcs_planner.field.geojson import Checkpoint, Field, load_field
+from gcs_planner.field.geojson import Field, load_field
 from gcs_planner.field.grid import Grid, build_grid
 from gcs_planner.field.nodes import tour_nodes
 from gcs_planner.field.scene import Scene, build_scene
 from gcs_planner.plan.flyable import flyable
 from gcs_planner.plan.georoute import GeoRoute, to_georoute
 from gcs_planner.plan.planner import Plan, PlanCache, PlanOptions, plan_route
-from gcs_planner.plan.reachability import uncoverable, uncoverable_line
+from gcs_planner.plan.reachability import coverable_scene
 from gcs_planner.plan.safety import SafetyReport, ensure_safe
 from gcs_planner.plan.sweep import sweep
 
@@ -54,8 +53,8 @@ def plan_field(
     fld = load_field(path, fix=fix)
     mission = fld.mission.overridden(**overrides)
     scene = build_scene(fld, mission)
-    grid = build_grid(scene)
-    scene, dropped, notes = coverable_scene(scene, grid, strict)
+    grid = planner_grid(scene, options.path_planner)
+    scene, dropped, notes = coverable_scene(scene, strict)
     cache = PlanCache()
     plan, choice = _plan_with_pick(scene, grid, options, cache, pick, max_coverage_loss, sweep_weight)
     plan = flyable(plan)
@@ -73,34 +72,15 @@ def plan_field(
     )
 
 
-def coverable_scene(
-    scene: Scene, grid: Grid, strict: bool
-) -> tuple[Scene, tuple[Checkpoint, ...], list[str]]:
-    """The scene without its uncoverable checkpoints, those checkpoints, and the warning for each;
-    with `strict` they are an error instead. The grid stays the one built for the whole field."""
-    drop = uncoverable(scene, grid)
-    if not drop:
-        return scene, (), []
-    if strict:
-        raise FieldError([uncoverable_line(scene, i, strict=True) for i in drop])
-    lines = [uncoverable_line(scene, i) for i in drop]
-    if len(drop) == len(scene.points):
-        raise FieldError([*lines, "no checkpoint of the field can be covered: nothing to fly"])
-    keep = np.setdiff1d(np.arange(len(scene.points)), drop)
-    fld = scene.field
-    reduced = replace(
-        scene,
-        points=scene.points[keep],
-        names=tuple(scene.names[i] for i in keep),
-        radii=scene.radii[keep],
-        field=replace(fld, checkpoints=tuple(fld.checkpoints[i] for i in keep)),
-    )
-    return reduced, tuple(fld.checkpoints[i] for i in drop), lines
+def planner_grid(scene: Scene, planner: str) -> Grid | None:
+    """The occupancy grid when the Path Planner needs one (the grid planner; the visibility planner
+    and its Coverage Planner work on the exact geometry)."""
+    return build_grid(scene) if planner == "grid" else None
 
 
 def _plan_with_pick(
     scene: Scene,
-    grid: Grid,
+    grid: Grid | None,
     options: PlanOptions,
     cache: PlanCache,
     pick: str,
@@ -109,22 +89,26 @@ def _plan_with_pick(
 ) -> tuple[Plan, dict[str, Any]]:
     """The plan to fly and how it was picked: screen (R, w) on a first plan's order (screen.py),
     pick, plan the pick in full. Where the full plan breaks --max-coverage-loss (it may relocate
-    differently on its own order), or the grid planner is not in use, every candidate is planned
-    in full instead (sweep.py)."""
+    differently on its own order), every candidate is planned in full instead (sweep.py)."""
     plan = plan_route(scene, grid, options, cache)
     if not scene.unreachable.any():
         return plan, {}
     radii = default_radii(scene, scene.mission.search_radius_m, PLAN_SWEEP_STEPS)
     weights = PLAN_WEIGHTS if sweep_weight else (options.d_weight,)
-    if options.path_planner == "grid":
-        nodes = tour_nodes(scene, plan.order)
-        cands = screen(scene, grid, nodes, options.cp_rounds, radii, weights, cache.coverage, cache.legs)
-        best = cands[choose(cands, pick, max_coverage_loss)]
-        if (best.radius_m, best.d_weight) != (plan.search_radius_m, plan.d_weight):
-            opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)
-            plan = plan_route(scene, grid, opts, cache)
-        if max_coverage_loss is None or plan.mean_coverage_loss_pct <= max_coverage_loss + 1e-9:
-            return plan, _choice(pick, max_coverage_loss, best, cands, "screened")
+    planner = options.path_planner
+    metric = cache.metric(scene, grid, planner)
+    nodes = tour_nodes(scene, plan.order)
+
+    def lengths(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return cache.leg_lengths(scene, grid, planner, a, b)
+
+    cands = screen(scene, metric, nodes, options.cp_rounds, radii, weights, lengths)
+    best = cands[choose(cands, pick, max_coverage_loss)]
+    if (best.radius_m, best.d_weight) != (plan.search_radius_m, plan.d_weight):
+        opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)
+        plan = plan_route(scene, grid, opts, cache)
+    if max_coverage_loss is None or plan.mean_coverage_loss_pct <= max_coverage_loss + 1e-9:
+        return plan, _choice(pick, max_coverage_loss, best, cands, "screened")
     cands = sweep(scene, grid, options, radii, weights, cache=cache)
     best = cands[choose(cands, pick, max_coverage_loss)]
     opts = replace(options, search_radius_m=best.radius_m, d_weight=best.d_weight)

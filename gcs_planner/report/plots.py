@@ -5,25 +5,29 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from gcs_planner.field.grid import Grid
 from gcs_planner.field.scene import Scene
 from gcs_planner.mission.files import write_atomic
 
+LABEL_MAX = 150  # checkpoints labelled (names, visit order) up to this many; beyond, text would hide the map
 
-def _polys(ax: Axes, geom, **style) -> None:
-    for part in getattr(geom, "geoms", [geom]):
-        if part.is_empty:
-            continue
-        x, y = part.exterior.xy
-        ax.fill(x, y, **style)
+
+def _polys(ax: Axes, geoms, **style) -> None:
+    """Polygon exteriors as one collection (one artist, not one patch per obstacle)."""
+    from matplotlib.collections import PolyCollection
+
+    rings = []
+    for geom in geoms if isinstance(geoms, (list, tuple)) else [geoms]:
+        for part in getattr(geom, "geoms", [geom]):
+            if not part.is_empty:
+                rings.append(np.asarray(part.exterior.coords))
+    if rings:
+        ax.add_collection(PolyCollection(rings, closed=True, **style), autolim=True)
 
 
 def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: bool = True) -> None:
@@ -42,8 +46,7 @@ def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: b
             zorder=0,
         )
     _polys(ax, scene.inflated, facecolor="none", edgecolor="tab:orange", linestyle="--", linewidth=0.8)
-    for poly in scene.obstacles:
-        _polys(ax, poly, facecolor="tab:green", alpha=0.55, edgecolor="darkgreen", linewidth=0.8)
+    _polys(ax, list(scene.obstacles), facecolor="tab:green", alpha=0.55, edgecolor="darkgreen", linewidth=0.8)
     if scene.boundary is not None:
         x, y = scene.boundary.exterior.xy
         ax.plot(x, y, color="black", linewidth=1.2)
@@ -51,7 +54,7 @@ def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: b
     bad = scene.unreachable
     ax.scatter(pts[~bad, 0], pts[~bad, 1], s=14, color="tab:blue", zorder=3)
     ax.scatter(pts[bad, 0], pts[bad, 1], s=22, color="tab:red", marker="x", zorder=3)
-    if label_points:
+    if label_points and len(pts) <= LABEL_MAX:
         for (x, y), name in zip(pts, scene.names, strict=True):
             ax.annotate(name, (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6)
     ax.scatter([scene.start[0]], [scene.start[1]], s=70, marker="^", color="black", zorder=4, label="start")
@@ -64,9 +67,17 @@ def draw_field(ax: Axes, scene: Scene, grid: Grid | None = None, label_points: b
     ax.set_ylabel("north (m)")
 
 
+def _figure(size: tuple[float, float]) -> tuple[Figure, Axes]:
+    """An Agg figure without pyplot: no backend resolution or figure manager (a quarter of a
+    second of `plan`'s start), and nothing to close."""
+    fig = Figure(figsize=size, dpi=110)
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot()
+
+
 def new_figure() -> tuple[Figure, Axes]:
     # fixed margins: bbox_inches="tight" would draw the figure twice (a third of `plan`'s output time)
-    fig, ax = plt.subplots(figsize=(9, 9), dpi=110)
+    fig, ax = _figure((9, 9))
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.95)
     return fig, ax
 
@@ -74,10 +85,7 @@ def new_figure() -> tuple[Figure, Axes]:
 def png(fig: Figure) -> bytes:
     """The figure as PNG bytes: drawn in memory, so a picture joins its command's output set whole."""
     buf = io.BytesIO()
-    try:
-        fig.savefig(buf, format="png")
-    finally:
-        plt.close(fig)
+    fig.savefig(buf, format="png")
     return buf.getvalue()
 
 
@@ -125,7 +133,7 @@ def _route_figure(plan, title: str = "") -> Figure:
         nodes[:, 0], nodes[:, 1], linestyle=":", color="grey", linewidth=1.0, label="RP only (straight lines)"
     )
     ax.plot(plan.path[:, 0], plan.path[:, 1], color="tab:blue", linewidth=1.4, label="RP + PP + CP")
-    for k, i in enumerate(plan.order):
+    for k, i in enumerate(plan.order if len(plan.order) <= LABEL_MAX else []):
         x, y = plan.visit_xy[i]
         ax.annotate(
             f"{k + 1}:{scene.names[i]}", (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6
@@ -156,7 +164,7 @@ def pareto_png(cands, chosen: int, title: str = "") -> bytes:
 
 def _pareto_figure(cands, chosen: int, title: str = "") -> Figure:
     """The paper's Fig. 16: every candidate, the non-dominated front highlighted, the pick marked."""
-    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=110)
+    fig, ax = _figure((8, 5.5))
     length = np.array([c.path_length_m for c in cands])
     loss = np.array([c.coverage_loss_pct for c in cands])
     front = np.array([not c.dominated for c in cands])

@@ -12,9 +12,13 @@ from shapely.geometry import Point
 from gcs_planner.errors import GcsError
 from gcs_planner.field.grid import build_grid
 from gcs_planner.field.scene import build_scene
-from gcs_planner.plan.pipeline import coverable_scene
 from gcs_planner.plan.planner import PlanOptions, plan_route
-from gcs_planner.plan.reachability import reachability_problems, uncoverable, uncoverable_line
+from gcs_planner.plan.reachability import (
+    coverable_scene,
+    reachability_problems,
+    uncoverable,
+    uncoverable_line,
+)
 
 FAST = PlanOptions(time_limit_s=2.0)
 
@@ -27,13 +31,12 @@ def test_walled_yard_and_deep_crown_are_named() -> None:
         mission={"coverage_radius_m": 10, "search_radius_m": 5},
     )
     scene = build_scene(fld)
-    grid = build_grid(scene)
-    problems = reachability_problems(scene, grid)
+    problems = reachability_problems(scene)
     assert len(problems) == 1
     assert "('C1'): checkpoint is enclosed" in problems[0]
-    assert [scene.names[i] for i in uncoverable(scene, grid)] == ["C3"]
+    assert [scene.names[i] for i in uncoverable(scene)] == ["C3"]
     assert "('C3'): checkpoint is under an obstacle with no reachable free point within 20 m" in (
-        uncoverable_line(scene, uncoverable(scene, grid)[0])
+        uncoverable_line(scene, uncoverable(scene)[0])
     )
 
 
@@ -67,13 +70,13 @@ def test_validate_passes_exactly_when_plan_can_fly(case) -> None:
     except GcsError:
         return  # a checkpoint landed outside the field's rules: not this test's business
     grid = build_grid(scene)
-    problems = reachability_problems(scene, grid)
-    dropped = uncoverable(scene, grid)
+    problems = reachability_problems(scene)
+    dropped = uncoverable(scene)
     event("cut off" if problems else ("uncoverable" if dropped else "reachable"))
     try:
         if len(dropped) == len(scene.points):
             raise GcsError("nothing coverable")
-        coverable, _, _ = coverable_scene(scene, grid, strict=False)
+        coverable, _, _ = coverable_scene(scene, strict=False)
         plan_route(coverable, grid, FAST)
     except GcsError as exc:
         assert problems or len(dropped) == len(scene.points), f"plan failed ({exc}) but validate passed"

@@ -11,8 +11,8 @@ from gcs_planner.errors import FieldError, SafetyError
 from gcs_planner.field.grid import build_grid
 from gcs_planner.field.scene import build_scene
 from gcs_planner.plan.georoute import to_georoute
-from gcs_planner.plan.pipeline import coverable_scene
 from gcs_planner.plan.planner import PlanOptions, plan_route
+from gcs_planner.plan.reachability import coverable_scene
 from gcs_planner.plan.safety import ensure_safe
 
 FAST = PlanOptions(time_limit_s=1.0)
@@ -32,12 +32,12 @@ def field():
 def test_the_scene_loses_exactly_the_uncoverable_checkpoint(field) -> None:
     scene = build_scene(field)
     grid = build_grid(scene)
-    reduced, dropped, lines = coverable_scene(scene, grid, strict=False)
+    reduced, dropped, lines = coverable_scene(scene, strict=False)
     assert [c.name for c in dropped] == ["C2"] and reduced.names == ("C1", "C3", "C4")
     assert len(reduced.points) == len(reduced.radii) == len(reduced.field.checkpoints) == 3
     assert len(lines) == 1 and "('C2')" in lines[0]
     with pytest.raises(FieldError, match=r"\('C2'\).*\(--strict\)"):
-        coverable_scene(scene, grid, strict=True)
+        coverable_scene(scene, strict=True)
     plan = plan_route(reduced, grid, FAST)
     route = to_georoute(plan, uncoverable=dropped)
     ensure_safe(route, field, field.mission.safety_margin_m)  # passes: C2 is under the crown
@@ -48,7 +48,7 @@ def test_the_scene_loses_exactly_the_uncoverable_checkpoint(field) -> None:
 def test_the_safety_check_refuses_a_checkpoint_dropped_in_the_open(field) -> None:
     scene = build_scene(field)
     grid = build_grid(scene)
-    reduced, dropped, _ = coverable_scene(scene, grid, strict=False)
+    reduced, dropped, _ = coverable_scene(scene, strict=False)
     # a planner that also dropped C1, which lies in the open, and called it uncoverable
     keep = [1, 2]  # C3, C4 of the reduced scene
     liar = dataclasses.replace(

@@ -123,10 +123,12 @@ def test_sigterm_at_any_time_leaves_the_whole_set_or_nothing(tmp_path: Path, del
     proc.send_signal(signal.SIGTERM)
     _stdout, stderr = proc.communicate(timeout=300)
     assert "Traceback" not in stderr
-    assert proc.returncode in (0, 143), (proc.returncode, stderr[-1500:])
+    # -15: the signal came while the interpreter was finalising after the command had finished
+    # (Python restores the default handlers then); the whole set must be there
+    assert proc.returncode in (0, 143, -signal.SIGTERM), (proc.returncode, stderr[-1500:])
     if proc.returncode == 143:
         assert stderr.strip().splitlines()[-1] == "error: terminated (SIGTERM)"
-    assert names(out) in (set(), SET), names(out)
+    assert names(out) == SET if proc.returncode != 143 else names(out) in (set(), SET), names(out)
 
 
 def test_a_name_of_the_set_taken_by_a_directory_is_refused_before_planning(tmp_path: Path) -> None:

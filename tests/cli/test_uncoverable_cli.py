@@ -70,7 +70,7 @@ def test_plan_flies_the_others_and_reports_the_uncoverable_one(deep: Path, tmp_p
     xy = frame.xy(wps[:, 0], wps[:, 1])
     c2_xy = frame.xy(c2["geometry"]["coordinates"][1], c2["geometry"]["coordinates"][0])[0]
     assert np.hypot(*(xy - c2_xy).T).min() > 30
-    crown = shapely.Point(0, 120).buffer(30)
+    crown = circle(0, 120, 30)  # the field's own polygon
     assert LineString(np.vstack([[0, 0], xy, [0, 0]])).distance(crown) >= 2 - 0.05
 
 

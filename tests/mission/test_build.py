@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -83,14 +84,20 @@ def test_fence_items_and_no_fence() -> None:
     m = build_mission(route, MissionOptions(), "px4")
     assert [p.inclusion for p in m.fence] == [True, False]
     assert m.fence[0] == mi.FencePolygon(True, route.boundary)  # the boundary exactly, ring opened
-    zone = m.fence[1]  # the triangle's cheapest zone: a circle around it
-    assert isinstance(zone, mi.FenceCircle) and zone.radius_m > 0
+    zone = m.fence[1]  # the store has room: the triangle itself, the tightest zone
+    assert isinstance(zone, mi.FencePolygon) and len(zone.vertices) == 3
     fence = mission_items_fence(m)
-    assert [it.command for it in fence] == [5001] * 4 + [5004]
-    assert [it.param1 for it in fence] == [4.0] * 4 + [zone.radius_m]
-    assert (fence[-1].x_int, fence[-1].y_int) == (deg_to_e7(zone.lat), deg_to_e7(zone.lon))
+    assert [it.command for it in fence] == [5001] * 4 + [5002] * 3
+    assert [it.param1 for it in fence] == [4.0] * 4 + [3.0] * 3
     assert all(it.mission_type == mi.MISSION_TYPE_FENCE for it in fence)
-    assert [it.seq for it in fence] == list(range(5))
+    assert [it.seq for it in fence] == list(range(7))
+    circle = mi.FenceCircle(False, 2.9016, 101.7007, 7.5)  # a circle zone: one item, radius in param1
+    items = mission_items_fence(dataclasses.replace(m, fence=(m.fence[0], circle)))
+    assert [it.command for it in items] == [5001] * 4 + [5004]
+    assert items[-1].param1 == 7.5 and (items[-1].x_int, items[-1].y_int) == (
+        deg_to_e7(2.9016),
+        deg_to_e7(101.7007),
+    )
     assert build_mission(route, MissionOptions(fence=False), "px4").fence == ()
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 import sys
-from typing import Any
+from typing import Any, NoReturn
 
 from gcs_planner.cli import app as _app
 
@@ -35,9 +35,19 @@ def register(argv: list[str]) -> None:
         importlib.import_module(f"gcs_planner.cli.{group}")
 
 
+def stopped_while_loading(exc: KeyboardInterrupt) -> NoReturn:
+    """Ctrl-C or SIGTERM while the commands load: nothing has been done yet; one line, no traceback."""
+    term = isinstance(exc, _app.Terminated)
+    sys.stderr.write("error: terminated (SIGTERM)\n" if term else "error: interrupted\n")
+    sys.exit(_app.Terminated.exit_code if term else 130)
+
+
 def main() -> None:
     _app.handle_sigterm()
-    register(sys.argv[1:])
+    try:
+        register(sys.argv[1:])
+    except KeyboardInterrupt as exc:
+        stopped_while_loading(exc)
     _app.app(prog_name="gcs-plan")
 
 

@@ -9,8 +9,9 @@ checkout, still passed).
 
 Kept quick, not weakened: the venv borrows this environment's third-party packages through one
 `.pth` line (pip sees them installed and downloads nothing), so the time goes to installing this
-package twice; the first run is `gcs-plan validate`, which compiles and caches the path kernels
-(enough to leave files in site-packages) without the minute of `upload --sitl`; the second
+package twice; the first run is `gcs-plan plan` on the 8-checkpoint field, which compiles and
+caches the Route Planner's kernels (enough to leave files in site-packages) without the minute of
+`upload --sitl`; the second
 command's test run is one quick test file instead of the whole suite this test belongs to.
 """
 
@@ -57,11 +58,16 @@ def test_quickstart_commands_in_order_then_the_tool_from_another_directory(tmp_p
     run([str(py), "-m", "pip", "install", "-q", "."], ROOT, env)
     installed = site / "gcs_planner"
     assert (installed / "__init__.py").is_file()
-    out = run(["gcs-plan", "validate", str(FIELD)], ROOT, env | {"XDG_CACHE_HOME": str(first_cache)})
-    assert f"{FIELD}: ok" in out or "fig5_nine.geojson: ok" in out
+    # `plan` compiles the Route Planner's kernels (`validate` needs none)
+    run(
+        ["gcs-plan", "plan", str(FIELD), "-o", str(tmp_path / "first")],
+        ROOT,
+        env | {"XDG_CACHE_HOME": str(first_cache)},
+    )
+    assert (tmp_path / "first" / "summary.json").is_file()
     stray = [p for p in installed.rglob("*") if p.suffix in (".nbi", ".nbc")]
     cached = list(first_cache.rglob("*.nbi")) + stray
-    assert cached, "validate compiled no cached kernel: the test would prove nothing"
+    assert cached, "plan compiled no cached kernel: the test would prove nothing"
     assert not stray, f"numba cache files inside the installed package: {stray[:3]}"
 
     run([str(py), "-m", "pip", "install", "-q", "-e", ".[test]"], ROOT, env)

@@ -29,7 +29,7 @@ def s2_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="session")
 def s2_pareto(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("s2-pareto")
-    gcs("pareto", str(SCENARIO2), "-o", str(out), "--r-steps", "4", "--weights", "0,1,16", "--workers", "1")
+    gcs("pareto", str(SCENARIO2), "-o", str(out), "--r-steps", "4", "--weights", "0,0.5,16", "--workers", "1")
     return out
 
 

@@ -23,6 +23,7 @@ import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import shapely
@@ -121,10 +122,14 @@ def _candidates(poly: Polygon, line: BaseGeometry, need: float) -> list[_Zone]:
     return sorted(out, key=lambda z: z.cost())
 
 
+def _tightness(zones: list[_Zone], j: int) -> tuple[float, tuple[int, int]]:
+    return zones[j].shape.area, zones[j].cost()
+
+
 def _coarsened(options: list[list[_Zone]], fixed: tuple[int, int], store: FenceStore) -> list[_Zone]:
     """One zone per obstacle part: the tightest while the store has room, then the coarsening
     that adds the least fenced area per item saved, one step at a time, until the fence fits."""
-    pick = [min(range(len(c)), key=lambda j, c=c: (c[j].shape.area, c[j].cost())) for c in options]
+    pick = [min(range(len(c)), key=partial(_tightness, c)) for c in options]
 
     def step(i: int) -> tuple[float, int, int] | None:
         cur = options[i][pick[i]]

@@ -19,6 +19,10 @@ def _floats(text: str, n: int) -> tuple[float, ...]:
     return tuple(parts)
 
 
+def _target(text: str) -> tuple[str, int] | None:
+    return None if text.lower() == "none" else _hostport(text)
+
+
 def _hostport(text: str) -> tuple[str, int]:
     host, _, port = text.rpartition(":")
     if not host or not port.isdigit():
@@ -41,7 +45,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--home", type=lambda s: _floats(s, 3), default=DEFAULT_HOME, help="LAT,LON,ALT_AMSL")
     ap.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4")
     ap.add_argument("--speedup", type=float, default=1.0, help="sim time runs N x wall clock")
-    ap.add_argument("--udp-target", type=_hostport, default=("127.0.0.1", 14540), help="HOST:PORT")
+    ap.add_argument(
+        "--udp-target", type=_target, default=("127.0.0.1", 14540),
+        help="HOST:PORT to send to until a ground station speaks; 'none': stay silent until then",
+    )  # fmt: skip
     ap.add_argument("--udp-bind", type=_hostport, default=("127.0.0.1", 0), help="local HOST:PORT")
     ap.add_argument(
         "--tcp-server", type=int, metavar="PORT", help="serve TCP (ArduPilot style) instead of UDP"
@@ -63,6 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--prearm-s", type=float, help="sim seconds until pre-arm checks pass")
     ap.add_argument("--duration-s", type=float, help="exit after this many wall seconds")
+    ap.add_argument(
+        "--unused-stream-cap-hz", type=float, default=2.0,
+        help="sim-time rate cap of the streams the tool does not use (0: none, the real rates)",
+    )  # fmt: skip
     ap.add_argument("--sysid", type=int, default=1)
     ap.add_argument("-v", "--verbose", action="store_true", help="log events to stderr")
     return ap
@@ -90,6 +101,7 @@ def config_from_args(ns: argparse.Namespace) -> SimConfig:
         prearm_s=ns.prearm_s,
         duration_s=ns.duration_s,
         sysid=ns.sysid,
+        unused_stream_cap_hz=ns.unused_stream_cap_hz or None,
         verbose=ns.verbose,
     )
 
@@ -106,6 +118,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     c = vehicle.config
     if c.tcp_server is not None:
         url = f"tcpout://127.0.0.1:{vehicle.port}"
+    elif c.udp_target is None:
+        url = f"udpout://127.0.0.1:{vehicle.port}"
     else:
         url = f"udpin://0.0.0.0:{c.udp_target[1]}"
     print(f"sitl ready: {vehicle.describe()} speedup {c.speedup:g} (MAVSDK: {url})", flush=True)

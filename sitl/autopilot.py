@@ -1,23 +1,33 @@
-"""Flight modes, commands, arming and mission execution (shared logic, personality-specific rules).
+"""The shared autopilot machinery: time, arming, modes, the mission run and the task queue.
 
-All times here are simulation seconds. Messages the autopilot must send immediately (COMMAND_ACK,
-STATUSTEXT, MISSION_ITEM_REACHED) go out via `send`; state changes that telemetry should publish
-right away are flagged in `dirty` and picked up by telemetry.py.
+What the vehicle is doing is a queue of small tasks (fly a path, wait, descend, call back); a
+mission item, a mode or a command replaces the queue. Each dialect subclasses `Autopilot`
+(`px4.Px4Autopilot`, `ardupilot.ArduCopterAutopilot`) for the parts where the real autopilots
+differ: which modes exist and what they do, the arming checks, how a mission starts, what is
+said and reported as each item starts and completes, and what happens after landing.
+
+All times are simulation seconds. Messages the autopilot sends at once (COMMAND_ACK,
+STATUSTEXT, MISSION_ITEM_REACHED) go out via `send`; state changes telemetry should publish
+right away are flagged in `dirty`.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from .flight_model import FlightModel, Geo, Limits, LocalFrame, Setpoint
-from .mission_protocol import GLOBAL_FRAMES, MISSION, MissionItem, MissionProtocol
+from .flight_model import Descent, FlightModel, Geo, Hover, LocalFrame, Path
+from .mission_protocol import GLOBAL_FRAMES, MissionItem, MissionProtocol
 from .params import ParamStore
 from .personality import (
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    MISSION,
     NAV_COMMANDS,
     NAV_LAND,
     NAV_LOITER_TIME,
@@ -25,31 +35,25 @@ from .personality import (
     NAV_RTL,
     NAV_TAKEOFF,
     NAV_WAYPOINT,
+    Flight,
     Mode,
     Personality,
+    turn_angle_deg,
 )
+from .profile import plan, stop_to_stop_time
 
-R = mavlink  # short alias for MAV_RESULT_* etc.
+R = mavlink
 LANDED = mavlink.MAV_LANDED_STATE_ON_GROUND
 IN_AIR = mavlink.MAV_LANDED_STATE_IN_AIR
 TAKING_OFF = mavlink.MAV_LANDED_STATE_TAKEOFF
 LANDING = mavlink.MAV_LANDED_STATE_LANDING
 FORCE_MAGIC = 21196
-DO_JUMP = mavlink.MAV_CMD_DO_JUMP
-DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED
+ENU = tuple[float, float, float]
 
 
 def _int(v: float) -> int:
     """Command params arrive as floats and may be NaN ('unused'); treat that as 0."""
     return int(v) if math.isfinite(v) else 0
-
-
-def home_mission_item(h: Geo) -> MissionItem:
-    """ArduPilot's seq 0: home as a MAV_FRAME_GLOBAL waypoint with AMSL altitude."""
-    return MissionItem(
-        0, mavlink.MAV_FRAME_GLOBAL, NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,
-        round(h.lat * 1e7), round(h.lon * 1e7), h.alt, MISSION,
-    )  # fmt: skip
 
 
 @dataclass
@@ -63,26 +67,126 @@ class Command:
     source: tuple[int, int] = (255, 190)
 
 
-@dataclass
-class Phase:
-    """What the vehicle is currently doing inside a mode (takeoff, goto, hold, rtl legs, land)."""
+# -- tasks ---------------------------------------------------------------------------------------
 
-    kind: str = "idle"  # idle | takeoff | goto | hold | rtl_climb | rtl_return | land
-    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    hold_until: float | None = None
-    after: str = ""  # what happens when a takeoff finishes: "hold" | "mission"
+
+class Task:
+    """One step of what the vehicle is doing; `step` returns True when the task is over."""
+
+    def start(self, ap: Autopilot) -> None:
+        """Called once when the task becomes current."""
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        raise NotImplementedError
+
+
+@dataclass
+class Fly(Task):
+    """Fly a path the autopilot plans when the task starts (from where the vehicle is then).
+    With `radius`, `entered` records when the vehicle first came within it of the path's end."""
+
+    make: Callable[[Autopilot], Path | None]
+    radius: float = 0.0
+    path: Path | None = None
+    entered: float | None = None
+
+    def start(self, ap: Autopilot) -> None:
+        self.path = self.make(ap)
+        ap.model.fly(self.path)
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        if self.path is None:
+            return True
+        if self.entered is None and self.radius > 0:
+            s, end = ap.model.state, self.path.end
+            if math.hypot(end[0] - s.e, end[1] - s.n) <= self.radius:
+                self.entered = ap.t
+        return self.path.done
+
+
+@dataclass
+class HoldFrom(Task):
+    """Hold until `seconds` after the vehicle entered the acceptance radius of `fly`'s end
+    (PX4 starts a waypoint's hold time there, while it is still braking)."""
+
+    fly: Fly
+    seconds: float
+
+    def start(self, ap: Autopilot) -> None:
+        ap.hover_here()
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        t0 = self.fly.entered if self.fly.entered is not None else ap.t
+        return ap.t >= t0 + self.seconds - 1e-9
+
+
+@dataclass
+class Wait(Task):
+    seconds: float
+    hover: bool = True
+    until: float = 0.0
+
+    def start(self, ap: Autopilot) -> None:
+        self.until = ap.t + self.seconds
+        if self.hover:
+            ap.hover_here()
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        return ap.t >= self.until - 1e-9
+
+
+@dataclass
+class Call(Task):
+    fn: Callable[[], None]
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        self.fn()
+        return True
+
+
+@dataclass
+class Land(Task):
+    """Descend with `speed(height)` to the ground; done at touchdown."""
+
+    speed: Callable[[float], float]
+    accel: float
+
+    def start(self, ap: Autopilot) -> None:
+        ap.model.touchdown = None
+        ap.model.fly(Descent(self.speed, self.accel))
+        ap.landing = True
+        ap.dirty.add("EXTENDED_SYS_STATE")
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        return ap.model.state.on_ground
+
+
+@dataclass
+class Forever(Task):
+    """Hold where the vehicle is until something else replaces the queue."""
+
+    def start(self, ap: Autopilot) -> None:
+        ap.hover_here()
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        return False
 
 
 @dataclass
 class MissionRun:
     seq: int = 0
     state: int = mavlink.MISSION_STATE_NO_MISSION
-    item_reached: bool = False
-    hold_until: float | None = None
     jumps: dict[int, int] = field(default_factory=dict)
+    speed: float | None = None  # DO_CHANGE_SPEED in effect
+    reached: int | None = None  # last MISSION_ITEM_REACHED seq
+    leg_from: tuple[float, float] | None = None  # where the current leg started (ENU)
 
 
 class Autopilot:
+    """Shared state and mechanics; the dialect subclasses fill in the rules."""
+
+    p: Personality
+
     def __init__(
         self,
         personality: Personality,
@@ -91,29 +195,40 @@ class Autopilot:
         missions: MissionProtocol,
         model: FlightModel,
         send: Callable[[mavlink.MAVLink_message], None],
-        prearm_s: float,
+        readiness_scale: float,
         log: Callable[[str], None],
     ) -> None:
         self.p = personality
         self.frame = LocalFrame(home)
+        self.boot_home = home
         self.home = home
+        self.home_set = False
         self.params = params
         self.missions = missions
         self.model = model
         self.send = send
-        self.prearm_s = prearm_s
         self.log = log
         self.t = 0.0
         self.armed = False
+        self.armed_at = 0.0
         self.mode = personality.boot_mode
-        self.phase = Phase()
+        self.previous_mode = personality.boot_mode
+        self.tasks: deque[Task] = deque()
         self.run = MissionRun()
+        self.reached_pending: int | None = None
         self.took_off = False
+        self.landing = False
+        self.climbing = False  # a takeoff is under way (landed state TAKEOFF)
         self.ground_since = 0.0
         self.speed_override: float | None = None
         self.dirty: set[str] = set()
         self.battery_pct = 100.0
-        self.events: deque[str] = deque(maxlen=1000)  # human-readable event log, handy in tests
+        self.events: deque[str] = deque(maxlen=2000)  # human-readable event log, handy in tests
+        self.status: dict[str, Any] = {}
+        self.readiness = [
+            (s.t * readiness_scale, s) for s in self.readiness_timeline()
+        ]  # applied as sim time passes
+        self._next_ready = 0
         params.on_change = lambda _n, _v: self.apply_params()
         self.apply_params()
         self.mission_changed(MISSION)
@@ -121,398 +236,415 @@ class Autopilot:
     # -- configuration ---------------------------------------------------------------------------
 
     def apply_params(self) -> None:
-        self.cfg = self.p.speeds({p.name: p.value for p in self.params.params})
-        self.model.limits = Limits(
-            max_speed_h=self.cfg["max_h"],
-            accel_h=self.cfg["accel"],
-            climb=self.cfg["climb"],
-            descent=self.cfg["descent"],
-        )
+        self.fl: Flight = self.p.flight({p.name: p.value for p in self.params.params})
+        self.model.lag_k, self.model.lag_tau, self.model.lag_blend = self.fl.lag
+
+    def readiness_timeline(self) -> Iterable[Any]:
+        return ()
 
     @property
     def cruise(self) -> float:
-        return self.speed_override or self.cfg["cruise"]
+        v = self.speed_override if self.speed_override is not None else self.fl.cruise
+        return max(0.1, min(v, self.fl.speed_cap))
 
-    # -- status helpers --------------------------------------------------------------------------
+    # -- helpers ---------------------------------------------------------------------------------
 
-    def prearm_ok(self) -> bool:
-        return self.t >= self.prearm_s
+    def text(self, severity: int, msg: str) -> None:
+        """STATUSTEXT as this autopilot phrases it (PX4 ends every text with a tab and splits
+        long ones into chunks; see `Personality.statustext_chunks`)."""
+        self.events.append(msg)
+        self.log(f"STATUSTEXT: {msg}")
+        for chunk_id, seq, chunk in self.p.statustext_chunks(msg):
+            self.send(mavlink.MAVLink_statustext_message(severity, chunk, chunk_id, seq))
 
-    def landed_state(self) -> int:
-        s = self.model.state
-        if s.on_ground and self.phase.kind != "takeoff":
-            return LANDED
-        if self.phase.kind == "takeoff":
-            return TAKING_OFF
-        if self.phase.kind == "land":
-            return LANDING
-        return IN_AIR
+    def info(self, msg: str) -> None:
+        self.text(mavlink.MAV_SEVERITY_INFO, msg)
 
     def position(self) -> Geo:
         s = self.model.state
         return self.frame.to_geo(s.e, s.n, s.u)
 
-    def text(self, severity: int, msg: str) -> None:
-        self.events.append(msg)
-        self.log(f"STATUSTEXT: {msg}")
-        self.send(mavlink.MAVLink_statustext_message(severity, msg[:50].encode()))
+    def enu(self, lat: float, lon: float, alt_amsl: float) -> ENU:
+        return self.frame.to_enu(lat, lon, alt_amsl)
+
+    def home_enu(self) -> ENU:
+        return self.enu(self.home.lat, self.home.lon, self.home.alt)
 
     def mission_items(self) -> list[MissionItem]:
         return self.missions.items(MISSION)
 
+    def landed_state(self) -> int:
+        s = self.model.state
+        if self.climbing:
+            return TAKING_OFF
+        if s.on_ground:
+            return LANDED
+        if self.landing:
+            return LANDING
+        return IN_AIR
+
+    def set_home(self, g: Geo) -> None:
+        self.home = Geo(g.lat, g.lon, g.alt)
+        self.home_set = True
+        self.missions.home_changed()
+        self.dirty.add("HOME_POSITION")
+
+    def set_mode_value(self, mode: Mode) -> None:
+        if mode != self.mode:
+            self.previous_mode = self.mode
+        self.mode = mode
+        self.events.append(f"mode {self.p.mode_name(mode)}")
+        self.dirty.update(("HEARTBEAT", "MISSION_CURRENT"))
+
+    # -- task queue ------------------------------------------------------------------------------
+
+    def do(self, tasks: Iterable[Task]) -> None:
+        """Replace what the vehicle is doing; a moving vehicle brakes first."""
+        self.tasks = deque(tasks)
+        self.landing = False
+        self._start_task()
+
+    def then(self, tasks: Iterable[Task]) -> None:
+        self.tasks.extend(tasks)
+
+    def _start_task(self) -> None:
+        if self.tasks:
+            self.tasks[0].start(self)
+
+    def hover_here(self) -> None:
+        s = self.model.state
+        if s.on_ground:
+            self.model.fly(None)
+        else:
+            self.model.fly(Hover(s.e, s.n, s.u))
+
+    def brake(self) -> Task:
+        """Stop from the current speed along the current direction (jerk-limited)."""
+
+        def make(ap: Autopilot) -> Path | None:
+            s = ap.model.state
+            v = s.ground_speed
+            if v < 0.05 or s.on_ground:
+                return None
+            f = ap.fl
+            prof = plan(1e9, v, 0.0, v, f.stop, f.jerk)
+            dist = prof.ramp_out.length
+            prof = plan(dist, v, 0.0, v, f.stop, f.jerk)
+            e1, n1 = s.e + s.ve / v * dist, s.n + s.vn / v * dist
+            return Path((s.e, s.n, s.u), (e1, n1, s.u), prof)
+
+        return Fly(make)
+
+    def path_to(self, target: ENU, v_out: float = 0.0, v_max: float | None = None) -> Path:
+        """A straight path from here to `target`, entering at the current ground speed."""
+        s, f = self.model.state, self.fl
+        start = (s.e, s.n, s.u)
+        de, dn, du = target[0] - s.e, target[1] - s.n, target[2] - s.u
+        h = math.hypot(de, dn)
+        v = self.cruise if v_max is None else v_max
+        v = min(v, self.model.ground_speed_cap(de, dn, f.speed_cap + 5.0))
+        if h > 1e-3 and abs(du) > 1e-3:  # keep the vertical speed within its limit
+            v = min(v, (f.climb if du > 0 else f.descent) * h / abs(du))
+        if h > 1e-3:
+            prof = plan(h, min(s.ground_speed, v), min(v_out, v), v, f.ramp, f.jerk)
+            floor = f.short_leg_floor * stop_to_stop_time(h, v, f.accel, f.jerk)
+            if prof.duration < floor:
+                prof = prof.stretched(floor / prof.duration)
+        else:
+            vz = f.climb if du > 0 else f.descent
+            prof = plan(abs(du), 0.0, 0.0, vz, _scurve_z(f), f.jerk_z)
+        return Path(start, target, prof)
+
+    def vertical_to(self, u: float, speed: float | None = None) -> Path:
+        s, f = self.model.state, self.fl
+        du = u - s.u
+        vz = speed if speed is not None else (f.climb if du > 0 else f.descent)
+        prof = plan(abs(du), 0.0, 0.0, vz, _scurve_z(f), f.jerk_z)
+        return Path((s.e, s.n, s.u), (s.e, s.n, u), prof)
+
+    # -- the mission run -------------------------------------------------------------------------
+
     def first_seq(self) -> int:
         return 1 if self.p.home_in_mission else 0
-
-    def home_item(self) -> MissionItem:
-        return home_mission_item(self.home)
-
-    # -- mission store callbacks -----------------------------------------------------------------
 
     def mission_changed(self, mission_type: int) -> None:
         if mission_type != MISSION:
             return
         n = len(self.mission_items())
-        self.run = MissionRun(seq=0)
-        self.run.state = (
-            mavlink.MISSION_STATE_NOT_STARTED if n > self.first_seq() else R.MISSION_STATE_NO_MISSION
-        )
+        self.run = MissionRun(seq=self.first_seq() if self.p.home_in_mission else 0)
+        self.run.seq = 0
+        self.run.state = R.MISSION_STATE_NOT_STARTED if n > self.first_seq() else R.MISSION_STATE_NO_MISSION
         if self.mode == Mode.MISSION and self.armed and not self.model.state.on_ground:
-            self._hold_here()  # the plan changed under us: stop and wait, like PX4 does
+            self.do([self.brake(), Forever()])  # the plan changed under us: stop and wait
         self.dirty.add("MISSION_CURRENT")
 
-    # -- modes -----------------------------------------------------------------------------------
-
-    def _hold_here(self) -> None:
-        s = self.model.state
-        self.phase = Phase("hold", (s.e, s.n, s.u if not s.on_ground else 0.0))
-
-    def set_mode(self, mode: Mode) -> int:
-        if not self.p.supports(mode):
-            return R.MAV_RESULT_UNSUPPORTED
-        if mode == self.mode and (mode != Mode.MISSION or self.run.state == R.MISSION_STATE_ACTIVE):
-            return R.MAV_RESULT_ACCEPTED  # a repeated request must not restart anything
-        s = self.model.state
-        if mode == Mode.MISSION:
-            res = self._enter_mission()
-            if res != R.MAV_RESULT_ACCEPTED:
-                return res
-        self.mode = mode
-        self.events.append(f"mode {self.p.mode_name(mode)}")
-        if mode == Mode.MISSION:
-            return R.MAV_RESULT_ACCEPTED
-        if mode == Mode.RTL:
-            self._start_rtl()
-        elif mode == Mode.LAND:
-            self.phase = Phase("land", (s.e, s.n, 0.0))
-        elif mode == Mode.TAKEOFF:
-            self._start_takeoff(self.cfg["takeoff_alt"], "hold")
-        else:
-            self._hold_here()
-        return R.MAV_RESULT_ACCEPTED
-
-    def _enter_mission(self) -> int:
-        items = self.mission_items()
-        first = self.first_seq()
-        if len(items) <= first:
-            self.text(
-                mavlink.MAV_SEVERITY_CRITICAL,
-                "Mission rejected: no mission" if self.p.name == "px4" else "Auto: no mission",
-            )
-            return R.MAV_RESULT_FAILED
-        if (
-            self.p.home_in_mission
-            and self.armed
-            and self.model.state.on_ground
-            and not self._starts_with_takeoff()
-        ):
-            self.text(mavlink.MAV_SEVERITY_WARNING, "Auto: Missing Takeoff Cmd")
-            return R.MAV_RESULT_FAILED
-        self.mode = Mode.MISSION
-        if self.run.seq < first or self.run.seq >= len(items):
-            self.run.seq = first
-        if self.run.state == R.MISSION_STATE_COMPLETE and not self.model.state.on_ground:
-            self._hold_here()  # finished in the air: PX4 and ArduPilot both just hold
-            return R.MAV_RESULT_ACCEPTED
-        self.run.state = R.MISSION_STATE_ACTIVE
-        if self.armed:
-            self._start_item()
-        self.dirty.add("MISSION_CURRENT")
-        return R.MAV_RESULT_ACCEPTED
-
-    def _starts_with_takeoff(self) -> bool:
-        for it in self.mission_items()[self.first_seq() :]:
-            if it.command in NAV_COMMANDS:
-                return it.command == NAV_TAKEOFF
-        return False
-
-    # -- arming ----------------------------------------------------------------------------------
-
-    def arm(self, force: bool) -> int:
-        if self.armed:
-            return R.MAV_RESULT_ACCEPTED
-        if not force and not self.prearm_ok():
-            if self.p.name == "ardupilot":
-                self.text(mavlink.MAV_SEVERITY_CRITICAL, "PreArm: EKF attitude is bad")
-            else:
-                self.text(mavlink.MAV_SEVERITY_CRITICAL, "Preflight Fail: Attitude estimate not ready")
-            return self.p.arm_fail_result
-        if not force and not self.p.armable(self.mode):
-            if self.p.name == "ardupilot":
-                self.text(
-                    mavlink.MAV_SEVERITY_CRITICAL, f"Arm: {self.p.mode_name(self.mode)} mode not armable"
-                )
-            else:
-                self.text(mavlink.MAV_SEVERITY_CRITICAL, "Arming denied: mode not suitable for arming")
-            return self.p.arm_fail_result
-        self.armed = True
-        self.took_off = False
-        self.ground_since = self.t
-        self.speed_override = None
-        # Both autopilots reset home to the arming position.
-        self.set_home(self.position())
-        self.text(
-            mavlink.MAV_SEVERITY_INFO,
-            "Arming motors" if self.p.name == "ardupilot" else "Armed by external command",
-        )
-        if self.mode == Mode.MISSION and self.run.state == R.MISSION_STATE_ACTIVE:
-            self._start_item()
-        elif self.mode == Mode.MISSION:
-            self._enter_mission()
-        else:
-            self._hold_here()
-        self.dirty.add("HEARTBEAT")
-        return R.MAV_RESULT_ACCEPTED
-
-    def disarm(self, force: bool, reason: str = "") -> int:
-        if not self.armed:
-            return R.MAV_RESULT_ACCEPTED
-        if not force and not self.model.state.on_ground:
-            self.text(mavlink.MAV_SEVERITY_CRITICAL, "Disarm denied: not landed")
-            return R.MAV_RESULT_DENIED if self.p.name == "px4" else R.MAV_RESULT_FAILED
-        self.armed = False
-        self.phase = Phase()
-        self.text(mavlink.MAV_SEVERITY_INFO, reason or "Disarmed by external command")
-        if self.run.state == R.MISSION_STATE_COMPLETE and self.p.home_in_mission:
-            self.run = MissionRun(state=R.MISSION_STATE_NOT_STARTED)  # ArduPilot: back to seq 0
-            self.dirty.add("MISSION_CURRENT")
-        self.dirty.add("HEARTBEAT")
-        return R.MAV_RESULT_ACCEPTED
-
-    def set_home(self, g: Geo) -> None:
-        self.home = Geo(g.lat, g.lon, g.alt)
-        if self.p.home_in_mission:
-            items = self.mission_items()
-            if items:
-                items[0] = self.home_item()
-        self.dirty.add("HOME_POSITION")
-
-    # -- phases ----------------------------------------------------------------------------------
-
-    def _start_takeoff(self, alt_rel: float, after: str) -> None:
-        s = self.model.state
-        self.phase = Phase("takeoff", (s.e, s.n, max(alt_rel, 1.0)), after=after)
-        self.text(mavlink.MAV_SEVERITY_INFO, f"Takeoff to {alt_rel:.1f} m")
-
-    def _start_rtl(self) -> None:
-        s = self.model.state
-        if s.on_ground:
-            self.phase = Phase("land", (s.e, s.n, 0.0))
-            return
-        home_e, home_n, home_u = self.frame.to_enu(self.home.lat, self.home.lon, self.home.alt)
-        alt = max(s.u, self.cfg["rtl_alt"] + home_u)
-        self.phase = Phase("rtl_climb", (home_e, home_n, alt))
-        self.text(mavlink.MAV_SEVERITY_INFO, f"RTL: start return at {round(alt)} m")
-
-    def _item_target(self, it: MissionItem) -> tuple[float, float, float]:
+    def item_target(self, it: MissionItem) -> ENU:
+        """Where a positional item points (lat/lon 0 = here; altitude per the item's frame)."""
         s = self.model.state
         e, n = s.e, s.n
         if it.frame in GLOBAL_FRAMES and (it.x or it.y):
-            e, n, _ = self.frame.to_enu(it.lat_deg, it.lon_deg, 0.0)
+            e, n, _ = self.enu(it.lat_deg, it.lon_deg, 0.0)
         u = s.u
         if math.isfinite(it.z):
             if it.frame in (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT):
                 u = it.z - self.frame.origin.alt
             else:  # relative-alt and terrain frames (terrain is flat at home altitude here)
-                _, _, home_u = self.frame.to_enu(self.home.lat, self.home.lon, self.home.alt)
-                u = it.z + home_u
+                u = it.z + self.home_enu()[2]
         return e, n, u
 
-    def _start_item(self) -> None:
-        """Begin items[run.seq]; do-commands execute immediately and the run advances."""
+    def next_nav(self, after: int) -> MissionItem | None:
         items = self.mission_items()
-        for _ in range(len(items) + 1):
+        for it in items[after + 1 :]:
+            if it.command in NAV_COMMANDS:
+                return it
+            if it.command == DO_JUMP:
+                return None
+        return None
+
+    def start_mission_items(self) -> None:
+        """Execute items from run.seq: do-commands at once, up to the next nav command."""
+        items = self.mission_items()
+        for _ in range(len(items) + 2):
             if self.run.seq >= len(items):
-                self._mission_complete()
+                self.mission_complete()
                 return
             it = items[self.run.seq]
-            self.run.item_reached = False
-            self.run.hold_until = None
             self.dirty.add("MISSION_CURRENT")
+            self.item_starting(it)
             if it.command in NAV_COMMANDS:
-                self._start_nav(it)
+                self.start_nav(it)
                 return
-            if not self._do_command(it):
-                return
-            self._reached(it.seq)
+            if it.command == DO_JUMP:
+                left = self.run.jumps.get(it.seq, _int(it.param2))
+                if left != 0:
+                    self.run.jumps[it.seq] = left - 1 if left > 0 else left
+                    self.run.seq = _int(it.param1)
+                    continue
+            elif it.command == DO_CHANGE_SPEED and it.param2 > 0:
+                self.speed_override = it.param2
+                self.run.speed = it.param2
+            self.do_item_done(it)
             self.run.seq += 1
 
-    def _start_nav(self, it: MissionItem) -> None:
-        s = self.model.state
-        e, n, u = self._item_target(it)
-        if it.command == NAV_TAKEOFF:
-            self.phase = Phase("takeoff", (s.e, s.n, max(u, 1.0)), after="mission")
-        elif it.command == NAV_RTL:
-            self._start_rtl()
-        elif it.command == NAV_LAND:
-            self.phase = Phase("goto", (e, n, s.u)) if (it.x or it.y) else Phase("land", (s.e, s.n, 0.0))
-        elif s.on_ground:
-            # PX4 climbs to the first waypoint altitude (at least MIS_TAKEOFF_ALT) when started landed.
-            self.phase = Phase("takeoff", (s.e, s.n, max(u, self.cfg["takeoff_alt"])), after="mission_nav")
-        else:
-            self.phase = Phase("goto", (e, n, u))
-
-    def _do_command(self, it: MissionItem) -> bool:
-        """Apply a do-command; return False if the run jumped (caller restarts at run.seq)."""
-        if it.command == DO_CHANGE_SPEED and it.param2 > 0:
-            self.speed_override = min(it.param2, self.cfg["max_h"])
-        elif it.command == DO_JUMP:
-            left = self.run.jumps.get(it.seq, int(it.param2))
-            if left != 0:
-                self.run.jumps[it.seq] = left - 1 if left > 0 else left
-                self._reached(it.seq)
-                self.run.seq = int(it.param1)
-                self._start_item()
-                return False
-        return True
-
-    def _reached(self, seq: int) -> None:
-        self.send(mavlink.MAVLink_mission_item_reached_message(seq))
-        self.events.append(f"reached {seq}")
-        if self.p.name == "ardupilot":
-            self.text(mavlink.MAV_SEVERITY_INFO, f"Reached command #{seq}")
-
-    def _advance(self) -> None:
-        self._reached(self.run.seq)
+    def advance(self) -> None:
         self.run.seq += 1
-        self._start_item()
+        self.start_mission_items()
 
-    def _mission_complete(self) -> None:
-        self.run.seq = max(self.first_seq(), len(self.mission_items()) - 1)
+    def start_nav(self, it: MissionItem) -> None:
+        s = self.model.state
+        if it.command == NAV_TAKEOFF:
+            self.do(self.takeoff_tasks(it, self.item_target(it)[2]))
+        elif it.command == NAV_RTL:
+            self.mission_rtl(it)
+        elif it.command == NAV_LAND:
+            target = self.item_target(it)
+            go: list[Task] = []
+            if math.hypot(target[0] - s.e, target[1] - s.n) > 0.5:
+                go = [
+                    Fly(lambda ap: ap.path_to((target[0], target[1], ap.model.state.u))),
+                    Wait(self.fl.stop_dwell_s),
+                ]
+            self.do([*go, *self.land_tasks(), Call(lambda: self.nav_done(it))])
+        elif s.on_ground:
+            self.ground_start(it)
+        else:
+            self.do(self.waypoint_tasks(it))
+
+    def waypoint_tasks(self, it: MissionItem) -> list[Task]:
+        """Fly to a waypoint: stop there (hold > 0, or the next nav item is not a waypoint) or
+        pass through at the corner speed the dialect's rule allows."""
+        target = self.item_target(it)
+        s = self.model.state
+        start = self.run.leg_from or (s.e, s.n)
+        nxt = self.next_nav(it.seq)
+        hold = self.hold_time(it)
+        accept = self.acceptance(it)
+        v = self.cruise
+        stop = hold > 0 or nxt is None or nxt.command not in (NAV_WAYPOINT,) or it.command != NAV_WAYPOINT
+        v_out = 0.0
+        if not stop and nxt is not None:
+            after = self.item_target(nxt)
+            turn = turn_angle_deg(start, target[:2], after[:2])
+            len_in = math.hypot(target[0] - start[0], target[1] - start[1])
+            len_out = math.hypot(after[0] - target[0], after[1] - target[1])
+            v_out = self.p.corner_speed(self.fl, turn, len_in, len_out, v, accept)
+        self.run.leg_from = (target[0], target[1])
+        fly = Fly(lambda ap: ap.path_to(target, v_out), accept)
+        tasks: list[Task] = [fly]
+        if stop:
+            tasks += self.stop_tasks(fly, hold)
+        if it.command == NAV_LOITER_UNLIM:
+            tasks += [Call(lambda: self.loiter_reached(it)), Forever()]
+        else:
+            tasks.append(Call(lambda: self.nav_done(it)))
+        return tasks
+
+    def stop_tasks(self, fly: Fly, hold: float) -> list[Task]:
+        """At a stop waypoint: settle, then hold (ArduCopter starts the hold at rest)."""
+        return [Wait(self.fl.stop_dwell_s), Wait(hold)]
+
+    def hold_time(self, it: MissionItem) -> float:
+        if it.command in (NAV_WAYPOINT, NAV_LOITER_TIME) and math.isfinite(it.param1):
+            return max(0.0, it.param1)
+        return 0.0
+
+    def acceptance(self, it: MissionItem) -> float:
+        return self.fl.acceptance_m
+
+    def nav_done(self, it: MissionItem) -> None:
+        """A nav item completed (after its hold): report it and go on."""
+        self.nav_item_done(it)
+        if self.mission_active() and self.run.seq == it.seq:
+            self.advance()
+
+    def mission_active(self) -> bool:
+        return self.mode == Mode.MISSION and self.run.state == R.MISSION_STATE_ACTIVE
+
+    def reached(self, seq: int) -> None:
+        """Both autopilots queue MISSION_ITEM_REACHED and send it from their next stream update:
+        when several items complete at once (a takeoff and the do-items after it, the last
+        waypoint and an RTL item) only the last one is sent (see `step`)."""
+        self.run.reached = seq
+        self.reached_pending = seq
+        self.events.append(f"reached {seq}")
+
+    # -- hooks the dialects fill in --------------------------------------------------------------
+
+    def item_starting(self, it: MissionItem) -> None:
+        """An item becomes current (ArduCopter announces it)."""
+
+    def do_item_done(self, it: MissionItem) -> None:
+        self.reached(it.seq)
+
+    def nav_item_done(self, it: MissionItem) -> None:
+        self.reached(it.seq)
+
+    def loiter_reached(self, it: MissionItem) -> None:
+        """LOITER_UNLIM arrived: it never completes."""
+
+    def mission_complete(self) -> None:
         self.run.state = R.MISSION_STATE_COMPLETE
         self.dirty.add("MISSION_CURRENT")
-        landed = self.model.state.on_ground
-        if self.p.name == "px4":
-            self.text(
-                mavlink.MAV_SEVERITY_INFO, "Mission finished" if landed else "Mission finished, loitering"
-            )
-        else:
-            self.text(mavlink.MAV_SEVERITY_INFO, "Mission complete")
-        if not landed:
-            self._hold_here()
-        else:
-            self.phase = Phase()
+
+    def mission_rtl(self, it: MissionItem) -> None:
+        raise NotImplementedError
+
+    def ground_start(self, it: MissionItem) -> None:
+        """A mission nav item (not a takeoff) while on the ground."""
+        self.do([Forever()])
+
+    def takeoff_tasks(self, it: MissionItem | None, alt_u: float) -> list[Task]:
+        raise NotImplementedError
+
+    def land_tasks(self) -> list[Task]:
+        raise NotImplementedError
+
+    def landed(self) -> None:
+        """Touchdown detected (landed state ON_GROUND)."""
+
+    # -- arming ----------------------------------------------------------------------------------
+
+    def arm(self, force: bool) -> int:
+        raise NotImplementedError
+
+    def arm_refusal(self, mode: Mode | None = None) -> tuple[str, ...] | None:
+        """None if arming in `mode` (default: the current one) would pass now, else the texts
+        the autopilot sends with its refusal."""
+        raise NotImplementedError
+
+    def disarm(self, force: bool, reason: str = "") -> int:
+        if not self.armed:
+            return R.MAV_RESULT_ACCEPTED
+        if not force and not self.model.state.on_ground:
+            return self.disarm_refused()
+        self.armed = False
+        self.climbing = self.landing = False
+        self.tasks.clear()
+        self.model.fly(None)
+        self.info(reason or self.disarm_text())
+        self.after_disarm()
+        self.dirty.update(("HEARTBEAT", "MISSION_CURRENT", "EXTENDED_SYS_STATE"))
+        return R.MAV_RESULT_ACCEPTED
+
+    def disarm_refused(self) -> int:
+        return R.MAV_RESULT_FAILED
+
+    def disarm_text(self) -> str:
+        return "Disarmed"
+
+    def after_disarm(self) -> None:
+        """Mode and mission changes an autopilot makes when it disarms."""
+
+    def armed_now(self) -> None:
+        self.armed = True
+        self.armed_at = self.t
+        self.took_off = False
+        self.ground_since = self.t
+        self.speed_override = None
+        self.run.speed = None
+        self.set_home(self.position())  # both autopilots reset home to the arming position
+        self.dirty.update(("HEARTBEAT", "EXTENDED_SYS_STATE"))
 
     # -- per-step update -------------------------------------------------------------------------
 
     def step(self, dt: float) -> None:
         self.t += dt
+        while self._next_ready < len(self.readiness) and self.readiness[self._next_ready][0] <= self.t:
+            self.apply_readiness(self.readiness[self._next_ready][1])
+            self._next_ready += 1
         if self.armed:
             self.battery_pct = max(0.0, self.battery_pct - dt * 100.0 / 1200.0)
-        sp = self._setpoint()
         was_on_ground = self.model.state.on_ground
-        self.model.step(dt, sp if self.armed else None, self.armed)
+        for i in range(50):  # tasks that end at once (calls) do not cost a step
+            if not self.tasks:
+                break
+            task = self.tasks[0]
+            if not task.step(self, dt if i == 0 else 0.0):
+                break
+            if self.tasks and self.tasks[0] is task:  # a task may have replaced the queue
+                self.tasks.popleft()
+                self._start_task()
+        self.model.step(dt, self.armed)
         s = self.model.state
         if was_on_ground and not s.on_ground:
             self.took_off = True
             self.dirty.add("EXTENDED_SYS_STATE")
+            self.lifted_off()
         if not was_on_ground and s.on_ground:
             self.ground_since = self.t
+            self.landing = False
             self.dirty.add("EXTENDED_SYS_STATE")
             if self.armed:
-                self.text(mavlink.MAV_SEVERITY_INFO, "Landing detected")
+                self.landed()
         if self.armed:
-            self._progress()
-            self._auto_disarm()
+            self.auto_disarm()
+        if self.reached_pending is not None:
+            self.send(mavlink.MAVLink_mission_item_reached_message(self.reached_pending))
+            self.reached_pending = None
+            self.reached_sent(self.run.reached)
 
-    def _setpoint(self) -> Setpoint | None:
-        ph = self.phase
-        e, n, u = ph.target
-        if ph.kind == "takeoff":
-            return Setpoint(e, n, u, 0.0)
-        if ph.kind in ("goto", "rtl_climb", "rtl_return"):
-            s = self.model.state
-            if ph.kind == "rtl_climb":
-                return Setpoint(s.e, s.n, u, 0.0)
-            return Setpoint(e, n, u, self.cruise)
-        if ph.kind == "hold":
-            return Setpoint(e, n, u, self.cruise)
-        if ph.kind == "land":
-            s = self.model.state
-            vz = -self.cfg["descent"] if s.u > 10.0 else -self.cfg["land"]
-            return Setpoint(e, n, 0.0, self.cruise, vz=vz)
-        return None
+    def reached_sent(self, seq: int | None) -> None:
+        """A MISSION_ITEM_REACHED went out (PX4 repeats it)."""
 
-    def _progress(self) -> None:
-        s, ph = self.model.state, self.phase
-        e, n, u = ph.target
-        hdist = math.hypot(e - s.e, n - s.n)
-        in_mission = self.mode == Mode.MISSION and self.run.state == R.MISSION_STATE_ACTIVE
-        if ph.kind == "takeoff" and s.u >= u - 0.3:
-            self.text(mavlink.MAV_SEVERITY_INFO, "Takeoff complete")
-            if ph.after == "mission" and in_mission:
-                self._advance()
-            elif ph.after == "mission_nav" and in_mission:
-                self._start_nav(self.mission_items()[self.run.seq])
-            else:
-                if self.mode == Mode.TAKEOFF:
-                    self.mode = Mode.HOLD  # PX4: takeoff mode ends in hold
-                self._hold_here()
-        elif ph.kind == "rtl_climb" and s.u >= u - 0.5:
-            self.phase = Phase("rtl_return", (e, n, u))
-        elif ph.kind == "rtl_return" and hdist < 1.0:
-            self.phase = Phase("land", (e, n, 0.0))
-        elif ph.kind == "land" and s.on_ground:
-            self.phase = Phase("idle", (s.e, s.n, 0.0))
-            if in_mission:
-                self._advance()
-        elif ph.kind == "goto" and in_mission:
-            self._mission_goto(hdist, abs(u - s.u))
+    def lifted_off(self) -> None:
+        """The vehicle left the ground."""
 
-    def _mission_goto(self, hdist: float, vdist: float) -> None:
-        it = self.mission_items()[self.run.seq]
-        acc = it.param2 if it.command == NAV_WAYPOINT and it.param2 > 0 else self.cfg["acc_rad"]
-        if it.command == NAV_LAND:
-            if hdist < acc:
-                self.phase = Phase("land", (self.phase.target[0], self.phase.target[1], 0.0))
-            return
-        if not self.run.item_reached:
-            if hdist > acc or vdist > 1.0:
-                return
-            self.run.item_reached = True
-            if it.command == NAV_LOITER_UNLIM:
-                self._reached(it.seq)  # never completes: loiter here until the GCS intervenes
-                self.run.hold_until = math.inf
-            elif it.command in (NAV_WAYPOINT, NAV_LOITER_TIME):
-                self.run.hold_until = self.t + max(0.0, it.param1)
-        if self.run.hold_until is not None and self.t >= self.run.hold_until:
-            self._advance()
+    def apply_readiness(self, step: Any) -> None:
+        for msg in step.texts:
+            self.info(msg)
+        self.status.update(step.set)
+        if step.set.get("home"):
+            self.set_home(self.position())
+        self.dirty.update(("SYS_STATUS", "HEARTBEAT"))
 
-    def _auto_disarm(self) -> None:
-        s = self.model.state
-        if not s.on_ground or self.phase.kind == "takeoff":
-            return
-        if self.phase.kind == "idle" or self.phase.kind == "hold":
-            wait = self.cfg["disarm_land_s"] if self.took_off else self.cfg["disarm_idle_s"]
-            if self.t - self.ground_since >= wait:
-                self.disarm(
-                    True, "Disarmed by landing" if self.took_off else "Disarmed: auto preflight disarming"
-                )
+    def auto_disarm(self) -> None:
+        raise NotImplementedError
 
     # -- commands --------------------------------------------------------------------------------
 
     def command(self, c: Command) -> int:
-        p = c.params
-        k = c.command
+        """Commands both dialects answer alike; the rest goes to `dialect_command`."""
+        p, k = c.params, c.command
         if k == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             force = _int(p[1]) == FORCE_MAGIC
             return self.arm(force) if p[0] >= 0.5 else self.disarm(force)
@@ -521,71 +653,22 @@ class Autopilot:
                 return R.MAV_RESULT_UNSUPPORTED
             mode = self.p.mode_from_params(p[1], p[2])
             return R.MAV_RESULT_UNSUPPORTED if mode is None else self.set_mode(mode)
-        if k == mavlink.MAV_CMD_MISSION_START:
-            if self.p.name == "px4" and _int(p[0]) > 0:
-                self.run.seq = _int(p[0])
-            return self.set_mode(Mode.MISSION)
-        if k == mavlink.MAV_CMD_NAV_TAKEOFF:
-            return self._cmd_takeoff(p)
-        if k == mavlink.MAV_CMD_NAV_LAND:
-            return self.set_mode(Mode.LAND)
-        if k == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            return self.set_mode(Mode.RTL)
         if k == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
             return self.set_current(_int(p[0]), reset=_int(p[1]) == 1)
         if k == DO_CHANGE_SPEED:
             if p[1] > 0:
-                self.speed_override = min(p[1], self.cfg["max_h"])
+                self.speed_override = p[1]
             return R.MAV_RESULT_ACCEPTED
-        if k == mavlink.MAV_CMD_DO_REPOSITION:
-            return self._cmd_reposition(c)
         if k == mavlink.MAV_CMD_DO_SET_HOME:
-            if _int(p[0]) == 1:
-                self.set_home(self.position())
-            else:
-                self.set_home(Geo(p[4], p[5], p[6]))
+            self.set_home(self.position() if _int(p[0]) == 1 else Geo(p[4], p[5], p[6]))
             return R.MAV_RESULT_ACCEPTED
-        if k == mavlink.MAV_CMD_DO_PAUSE_CONTINUE:
-            if _int(p[0]) == 0:
-                return self.set_mode(Mode.HOLD) if self.p.name == "px4" else self.set_mode(Mode.BRAKE)
-            return self.set_mode(Mode.MISSION)
+        return self.dialect_command(c)
+
+    def dialect_command(self, c: Command) -> int:
         return R.MAV_RESULT_UNSUPPORTED
 
-    def _cmd_takeoff(self, p: tuple[float, ...]) -> int:
-        if not self.armed:
-            return R.MAV_RESULT_TEMPORARILY_REJECTED if self.p.name == "px4" else R.MAV_RESULT_FAILED
-        if self.p.name == "ardupilot":
-            if self.mode != Mode.GUIDED or not self.model.state.on_ground:
-                return R.MAV_RESULT_FAILED
-            alt = p[6] if math.isfinite(p[6]) and p[6] > 0 else self.cfg["takeoff_alt"]
-            self._start_takeoff(alt, "hold")
-            return R.MAV_RESULT_ACCEPTED
-        alt = self.cfg["takeoff_alt"]
-        if math.isfinite(p[6]):
-            alt = p[6] - self.home.alt  # PX4: param7 is AMSL
-        self.mode = Mode.TAKEOFF
-        self._start_takeoff(alt, "hold")
-        return R.MAV_RESULT_ACCEPTED
-
-    def _cmd_reposition(self, c: Command) -> int:
-        p = c.params
-        if not self.armed or self.model.state.on_ground:
-            return R.MAV_RESULT_TEMPORARILY_REJECTED
-        if self.p.name == "ardupilot" and self.mode != Mode.GUIDED:
-            return R.MAV_RESULT_FAILED
-        if self.p.name == "px4" and self.mode != Mode.HOLD:
-            self.mode = Mode.HOLD
-        s = self.model.state
-        e, n = s.e, s.n
-        if math.isfinite(p[4]) and math.isfinite(p[5]) and (p[4] or p[5]):
-            e, n, _ = self.frame.to_enu(p[4], p[5], 0.0)
-        u = s.u
-        if math.isfinite(p[6]):
-            u = p[6] - self.frame.origin.alt if c.frame in (0, 5) else p[6]
-        if p[0] > 0:
-            self.speed_override = min(p[0], self.cfg["max_h"])
-        self.phase = Phase("hold", (e, n, u))
-        return R.MAV_RESULT_ACCEPTED
+    def set_mode(self, mode: Mode) -> int:
+        raise NotImplementedError
 
     def set_current(self, seq: int, reset: bool = False) -> int:
         items = self.mission_items()
@@ -597,22 +680,31 @@ class Autopilot:
             seq = 1 if len(items) > 1 else 0
         self.run.seq = seq
         self.run.jumps.clear()
+        self.run.leg_from = None
         if self.run.state == R.MISSION_STATE_COMPLETE:
             self.run.state = R.MISSION_STATE_NOT_STARTED
-        if self.mode == Mode.MISSION and self.armed:
+        if self.mode == Mode.MISSION and self.armed and not self.model.state.on_ground:
             self.run.state = R.MISSION_STATE_ACTIVE
-            self._start_item()
+            self.start_mission_items()
         self.dirty.add("MISSION_CURRENT")
         return R.MAV_RESULT_ACCEPTED
 
     def mission_current(self) -> tuple[int, int, int, int]:
         """(seq, total, mission_state, mission_mode) for MISSION_CURRENT."""
-        n = len(self.mission_items())
-        total = n - 1 if self.p.home_in_mission else n
-        if n <= self.first_seq():
-            return 0, 0, R.MISSION_STATE_NO_MISSION, 0
-        state = self.run.state
-        if self.mode != Mode.MISSION and state == R.MISSION_STATE_ACTIVE:
-            state = R.MISSION_STATE_PAUSED
-        mode = 1 if self.mode == Mode.MISSION else 2
-        return self.run.seq, total, state, mode
+        raise NotImplementedError
+
+    # -- readiness as telemetry sees it ----------------------------------------------------------
+
+    def sensors(self) -> tuple[int, int, int]:
+        """SYS_STATUS (present, enabled, health) bit masks."""
+        raise NotImplementedError
+
+    def gps(self) -> tuple[int, int]:
+        """(fix_type, satellites)."""
+        return int(self.status.get("gps_fix", 0)), int(self.status.get("satellites", 0))
+
+
+def _scurve_z(f: Flight) -> Callable[[float, float, float], float]:
+    from .profile import scurve
+
+    return scurve(f.accel_z, f.jerk_z)

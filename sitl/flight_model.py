@@ -1,14 +1,29 @@
-"""Kinematic point-mass multicopter in a local ENU frame centred on the boot home.
+"""Kinematic multicopter in a local ENU frame centred on the boot home.
 
-Not a dynamics model: the vehicle follows setpoints perfectly within speed / acceleration / climb
-limits. Geodesy is a flat-earth approximation around home (errors < 1 m within a few km), which is
-plenty for a simulator; the GCS side must not rely on it for anything but plausibility.
+The vehicle is not a dynamics model: it flies the speed profiles its autopilot plans (see
+`profile.py` and the personality modules), exactly. What the autopilot gives it is one manoeuvre
+at a time:
+
+* `Path`: a straight 3-D piece (a mission leg, a climb, an RTL return) flown with a `Profile`
+  along its horizontal length (its vertical length when it is vertical), the altitude following
+  the straight line;
+* `Descent`: a landing, the descent speed a function of the height (each autopilot has its own
+  law), down to the ground;
+* `Hover`: hold a point (after braking, which the autopilot plans as a `Path`);
+* nothing: on the ground, motors idle or off.
+
+Geodesy is a flat-earth approximation around home (errors < 1 m within a few km). Wind does not
+push the vehicle off its path (the position controller compensates it); it caps the ground speed
+a leg can reach with the vehicle's airspeed limit and shows in VFR_HUD.airspeed.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+
+from .profile import Profile
 
 EARTH_R = 6378137.0
 GRAVITY = 9.80665
@@ -39,29 +54,6 @@ class LocalFrame:
 
 
 @dataclass
-class Limits:
-    """Defaults follow PX4 multicopter defaults (MPC_*), the ArduPilot personality overrides them."""
-
-    max_speed_h: float = 12.0
-    accel_h: float = 3.0
-    climb: float = 3.0
-    descent: float = 1.5
-    accel_v: float = 3.0
-    yaw_rate_deg: float = 120.0
-
-
-@dataclass
-class Setpoint:
-    """Where to go; vz overrides the altitude controller (used for landing at a fixed rate)."""
-
-    e: float
-    n: float
-    u: float
-    speed_h: float
-    vz: float | None = None
-
-
-@dataclass
 class State:
     e: float = 0.0
     n: float = 0.0
@@ -80,93 +72,179 @@ class State:
         return math.hypot(self.ve, self.vn)
 
 
-def _clamp(v: float, lo: float, hi: float) -> float:
-    return max(lo, min(hi, v))
+@dataclass
+class Path:
+    """Fly from `start` to `end` (ENU) along the straight line with `profile`."""
+
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    profile: Profile
+    t: float = 0.0
+
+    @property
+    def done(self) -> bool:
+        return self.t >= self.profile.duration - 1e-9
+
+    @property
+    def horizontal_length(self) -> float:
+        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
+
+    def exit_velocity(self) -> tuple[float, float]:
+        """Horizontal velocity at the end of the path (east, north)."""
+        h = self.horizontal_length
+        if h < 1e-6:
+            return 0.0, 0.0
+        v = self.profile.exit_speed
+        return (self.end[0] - self.start[0]) / h * v, (self.end[1] - self.start[1]) / h * v
+
+
+@dataclass
+class Descent:
+    """Descend to the ground at `speed(height)` m/s, reaching it with vertical accel <= accel."""
+
+    speed: Callable[[float], float]
+    accel: float
+    touchdown_speed: float = 0.0
+
+
+@dataclass
+class Hover:
+    e: float
+    n: float
+    u: float
+
+
+Manoeuvre = Path | Descent | Hover | None
 
 
 class FlightModel:
-    """Integrates State toward a Setpoint; wind is compensated up to the airspeed limit."""
+    """Integrates the vehicle along the current manoeuvre; `touchdown` is set on landing."""
 
-    MAX_STEP = 0.05  # sim seconds per integration step, keeps the braking logic stable
+    MAX_STEP = 0.05  # sim seconds per integration step
 
-    def __init__(self, limits: Limits, wind_en: tuple[float, float] = (0.0, 0.0)) -> None:
-        self.limits = limits
+    def __init__(self, wind_en: tuple[float, float] = (0.0, 0.0), yaw_rate_deg: float = 60.0) -> None:
         self.wind = wind_en
+        self.yaw_rate_deg = yaw_rate_deg
         self.state = State()
+        self.manoeuvre: Manoeuvre = None
+        self.touchdown: float | None = None  # vertical speed at the last touchdown, m/s
+        # Velocity-loop lag (PX4 SIH): the vehicle falls short of its speed setpoint by
+        # lag_k * setpoint - integ, where the integrator `integ` (east, north m/s) follows
+        # lag_k * setpoint with time constant lag_tau; the setpoint waits for the vehicle (its
+        # trajectory is leashed to it), so the profile is flown in slowed time. lag_k 0: no lag.
+        self.lag_k = 0.0
+        self.lag_tau = 1.0
+        self.lag_blend = 0.0
+        self.integ = (0.0, 0.0)
 
-    def step(self, dt: float, sp: Setpoint | None, motors_on: bool) -> None:
+    def fly(self, m: Manoeuvre) -> None:
+        self.manoeuvre = m
+
+    @property
+    def idle(self) -> bool:
+        """True when there is nothing left to fly (a path or descent has ended)."""
+        m = self.manoeuvre
+        return m is None or isinstance(m, Hover) or (isinstance(m, Path) and m.done)
+
+    def ground_speed_cap(self, de: float, dn: float, airspeed_max: float) -> float:
+        """Highest ground speed along (de, dn) with the airspeed at most airspeed_max in this wind."""
+        d = math.hypot(de, dn)
+        we, wn = self.wind
+        if d < 1e-9 or (we == 0.0 and wn == 0.0):
+            return airspeed_max
+        along = (we * de + wn * dn) / d
+        disc = airspeed_max**2 - (we * we + wn * wn) + along * along
+        return max(0.3, along + math.sqrt(disc)) if disc > 0 else 0.3
+
+    def step(self, dt: float, motors_on: bool) -> None:
         while dt > 1e-9:
             h = min(dt, self.MAX_STEP)
-            self._step(h, sp, motors_on)
+            self._step(h, motors_on)
             dt -= h
 
-    def _step(self, dt: float, sp: Setpoint | None, motors_on: bool) -> None:
-        s, lim = self.state, self.limits
-        if not motors_on or (s.on_ground and (sp is None or (sp.vz is None and sp.u <= 0.05))):
+    def _step(self, dt: float, motors_on: bool) -> None:
+        s, m = self.state, self.manoeuvre
+        old_ve, old_vn = s.ve, s.vn
+        if not motors_on:
+            s.ve = s.vn = 0.0
+            if s.u > 0.01:  # disarmed in the air (a forced disarm): fall
+                s.vu = max(s.vu - GRAVITY * dt, -20.0)
+                s.u = max(0.0, s.u + s.vu * dt)
+                s.on_ground = s.u <= 0.0
+            else:
+                s.vu, s.u, s.on_ground = 0.0, 0.0, True
+        elif isinstance(m, Path):
+            self._path(m, dt)
+        elif isinstance(m, Descent):
+            self._descend(m, dt)
+        else:
+            target = m if isinstance(m, Hover) else None
+            self._lag(dt, 0.0)
             s.ve = s.vn = s.vu = 0.0
-            s.roll = s.pitch = 0.0
-            s.u = max(s.u, 0.0)
-            s.on_ground = s.u <= 0.01
-            if not motors_on and s.u > 0.01:  # disarmed in the air: fall (only on a forced disarm)
-                s.on_ground = False
-                s.u = max(0.0, s.u - 9.0 * dt)
-            return
-        if sp is None:  # hover in place
-            sp = Setpoint(s.e, s.n, s.u, 0.0)
-        # Horizontal: approach with a speed that allows braking within the remaining distance.
-        de, dn = sp.e - s.e, sp.n - s.n
-        dist = math.hypot(de, dn)
-        if s.on_ground:
-            want_e = want_n = 0.0  # climb out vertically first
-        elif dist > 1e-3:
-            v = min(sp.speed_h, math.sqrt(2.0 * lim.accel_h * dist), dist / dt)
-            want_e, want_n = de / dist * v, dn / dist * v
+            if target is not None and not s.on_ground:
+                s.e, s.n, s.u = target.e, target.n, target.u
+        s.accel = ((s.ve - old_ve) / dt, (s.vn - old_vn) / dt)
+        self._attitude(dt)
+
+    def _lag(self, dt: float, v_sp: float, de: float = 0.0, dn: float = 0.0) -> float:
+        """Advance the velocity-loop integrator; return the fraction of v_sp actually flown."""
+        k = self.lag_k
+        if k <= 0.0:
+            return 1.0
+        ie, in_ = self.integ
+        a = min(1.0, dt / self.lag_tau)
+        self.integ = (ie + (k * v_sp * de - ie) * a, in_ + (k * v_sp * dn - in_) * a)
+        if v_sp <= 1e-6:
+            return 1.0
+        # What the integrator already holds counts fully along the new direction and partly
+        # (lag_blend of it as a vector) across it: a turn after a stop costs more than a
+        # straight restart.
+        b = self.lag_blend
+        held = (1.0 - b) * math.hypot(ie, in_) + b * (ie * de + in_ * dn)
+        return max(0.05, min(1.0, 1.0 - (k * v_sp - held) / v_sp))
+
+    def _path(self, p: Path, dt: float) -> None:
+        s = self.state
+        (e0, n0, u0), (e1, n1, u1) = p.start, p.end
+        h = math.hypot(e1 - e0, n1 - n0)
+        rate = 1.0
+        if h > 1e-6 and self.lag_k > 0:
+            rate = self._lag(dt, p.profile.at(p.t)[1], (e1 - e0) / h, (n1 - n0) / h)
+        p.t = min(p.t + dt * rate, p.profile.duration)
+        dist, speed, _ = p.profile.at(p.t)
+        speed *= rate
+        total = h if h > 1e-6 else abs(u1 - u0)
+        f = 1.0 if total < 1e-9 else min(1.0, dist / total)
+        old_u = s.u
+        s.e, s.n, s.u = e0 + (e1 - e0) * f, n0 + (n1 - n0) * f, u0 + (u1 - u0) * f
+        if h > 1e-6:
+            s.ve, s.vn = (e1 - e0) / h * speed, (n1 - n0) / h * speed
         else:
-            want_e = want_n = 0.0
-        air_e, air_n = want_e - self.wind[0], want_n - self.wind[1]
-        air = math.hypot(air_e, air_n)
-        if air > lim.max_speed_h:
-            air_e, air_n = air_e / air * lim.max_speed_h, air_n / air * lim.max_speed_h
-        cmd_e, cmd_n = air_e + self.wind[0], air_n + self.wind[1]
-        if s.on_ground:
-            cmd_e = cmd_n = 0.0
-        dve, dvn = cmd_e - s.ve, cmd_n - s.vn
-        dv = math.hypot(dve, dvn)
-        max_dv = lim.accel_h * dt
-        if dv > max_dv:
-            dve, dvn = dve / dv * max_dv, dvn / dv * max_dv
-        s.ve += dve
-        s.vn += dvn
-        s.accel = (dve / dt, dvn / dt)
-        # Vertical.
-        if sp.vz is not None:
-            want_vu = sp.vz
-        else:
-            dz = sp.u - s.u
-            want_vu = math.copysign(math.sqrt(2.0 * lim.accel_v * abs(dz)), dz)
-            want_vu = _clamp(want_vu, -lim.descent, lim.climb)
-            if abs(dz) < 1e-3:
-                want_vu = 0.0
-            elif abs(want_vu) * dt > abs(dz):
-                want_vu = dz / dt
-        dvu = _clamp(want_vu - s.vu, -lim.accel_v * dt, lim.accel_v * dt)
-        s.vu += dvu
-        s.e += s.ve * dt
-        s.n += s.vn * dt
+            s.ve = s.vn = 0.0
+        s.vu = (s.u - old_u) / dt
+        if s.u > 0.05:
+            s.on_ground = False
+
+    def _descend(self, d: Descent, dt: float) -> None:
+        s = self.state
+        self._lag(dt, 0.0)
+        s.ve = s.vn = 0.0
+        want = -abs(d.speed(s.u))
+        dv = max(-d.accel * dt, min(d.accel * dt, want - s.vu))
+        s.vu += dv
         s.u += s.vu * dt
         if s.u <= 0.0:
-            s.u = 0.0
-            s.vu = max(s.vu, 0.0)
-            s.on_ground = True
-            s.ve = s.vn = 0.0
-        elif s.u > 0.05:
-            s.on_ground = False
-        # Attitude: face the direction of travel; tilt follows the commanded acceleration.
+            if not s.on_ground:
+                self.touchdown = -s.vu
+            s.u, s.vu, s.on_ground = 0.0, 0.0, True
+
+    def _attitude(self, dt: float) -> None:
+        """Face the direction of travel (rate limited); tilt follows the horizontal acceleration."""
+        s = self.state
         if s.ground_speed > 0.5:
-            target_yaw = math.atan2(s.ve, s.vn)
-            err = (target_yaw - s.yaw + math.pi) % (2 * math.pi) - math.pi
-            step = math.radians(lim.yaw_rate_deg) * dt
-            s.yaw = (s.yaw + _clamp(err, -step, step)) % (2 * math.pi)
+            err = (math.atan2(s.ve, s.vn) - s.yaw + math.pi) % (2 * math.pi) - math.pi
+            step = math.radians(self.yaw_rate_deg) * dt
+            s.yaw = (s.yaw + max(-step, min(step, err))) % (2 * math.pi)
         ae, an = s.accel
         fwd = ae * math.sin(s.yaw) + an * math.cos(s.yaw)
         right = ae * math.cos(s.yaw) - an * math.sin(s.yaw)

@@ -47,6 +47,10 @@ class _Delayed:
 class _Transport:
     """Raw byte transport; subclasses own the sockets."""
 
+    @property
+    def local_port(self) -> int:
+        raise NotImplementedError
+
     def fileno_list(self) -> list[socket.socket]:
         raise NotImplementedError
 
@@ -64,9 +68,12 @@ class _Transport:
 
 
 class UdpTransport(_Transport):
-    """PX4-SITL style: send to a configured target until a peer talks to us, then reply to it."""
+    """PX4-SITL style: send to a configured target until a peer talks to us, then reply to it.
 
-    def __init__(self, bind: tuple[str, int], target: tuple[str, int]) -> None:
+    Without a target the vehicle stays silent until a ground station sends it something (then
+    the OS-chosen port of `bind` = (host, 0) is race-free: nobody else can take it meanwhile)."""
+
+    def __init__(self, bind: tuple[str, int], target: tuple[str, int] | None) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind(bind)
@@ -82,6 +89,8 @@ class UdpTransport(_Transport):
         return [self.sock]
 
     def send_bytes(self, data: bytes) -> None:
+        if self.target is None:
+            return
         # ICMP port unreachable etc. while nobody listens: keep going like PX4 does.
         with contextlib.suppress(OSError):
             self.sock.sendto(data, self.target)
@@ -105,7 +114,10 @@ class UdpTransport(_Transport):
 
     def describe(self) -> str:
         host, port = self.sock.getsockname()
-        return f"udp {host}:{port} -> {self.target[0]}:{self.target[1]}"
+        peer = (
+            "(waiting for a ground station)" if self.target is None else f"{self.target[0]}:{self.target[1]}"
+        )
+        return f"udp {host}:{port} -> {peer}"
 
     def close(self) -> None:
         self.sock.close()
@@ -121,6 +133,7 @@ class TcpServerTransport(_Transport):
         self.server.listen(4)
         self.server.setblocking(False)
         self.clients: list[socket.socket] = []
+        self.ever_connected = False
 
     @property
     def local_port(self) -> int:
@@ -150,6 +163,7 @@ class TcpServerTransport(_Transport):
                 c.settimeout(0.5)
                 c.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
                 self.clients.append(c)
+                self.ever_connected = True
             except OSError:
                 pass
         for c in list(self.clients):

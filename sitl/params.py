@@ -1,5 +1,7 @@
-"""A small parameter set and the MAVLink parameter protocol.
+"""The MAVLink parameter protocol over a personality's parameter table.
 
+Each personality carries a curated subset of its autopilot's parameters (names, default values
+and wire types as read from the real SITL builds; see `px4.PARAMS`, `ardupilot.PARAMS`).
 Integer parameters are encoded the way each autopilot does it, because MAVSDK decodes them per
 autopilot: PX4 packs the int bits into the float field (PARAM_ENCODE_BYTEWISE), ArduPilot casts
 the value to float (PARAM_ENCODE_C_CAST).
@@ -9,48 +11,16 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
+INT8 = mavlink.MAV_PARAM_TYPE_INT8
+INT16 = mavlink.MAV_PARAM_TYPE_INT16
 INT32 = mavlink.MAV_PARAM_TYPE_INT32
-
-PX4_PARAMS: dict[str, tuple[float, int]] = {
-    "MIS_TAKEOFF_ALT": (2.5, REAL32),
-    "MPC_XY_CRUISE": (5.0, REAL32),
-    "MPC_XY_VEL_MAX": (12.0, REAL32),
-    "MPC_ACC_HOR": (3.0, REAL32),
-    "MPC_Z_VEL_MAX_UP": (3.0, REAL32),
-    "MPC_Z_VEL_MAX_DN": (1.5, REAL32),
-    "MPC_LAND_SPEED": (0.7, REAL32),
-    "NAV_ACC_RAD": (2.0, REAL32),
-    "RTL_RETURN_ALT": (30.0, REAL32),
-    "COM_DISARM_LAND": (2.0, REAL32),
-    "COM_DISARM_PRFLT": (10.0, REAL32),
-    "MAV_SYS_ID": (1, INT32),
-    "SYS_AUTOSTART": (4001, INT32),
-    "SYS_HITL": (0, INT32),
-    "CAL_ACC0_ID": (1, INT32),
-    "CAL_GYRO0_ID": (1, INT32),
-    "CAL_MAG0_ID": (1, INT32),
-}
-
-ARDUPILOT_PARAMS: dict[str, tuple[float, int]] = {
-    "WPNAV_SPEED": (1000.0, REAL32),  # cm/s
-    "WPNAV_SPEED_UP": (250.0, REAL32),
-    "WPNAV_SPEED_DN": (150.0, REAL32),
-    "WPNAV_ACCEL": (250.0, REAL32),
-    "WPNAV_RADIUS": (200.0, REAL32),
-    "LAND_SPEED": (50.0, REAL32),
-    "RTL_ALT": (1500.0, REAL32),
-    "PILOT_TKOFF_ALT": (0.0, REAL32),
-    "DISARM_DELAY": (10.0, REAL32),
-    "SYSID_THISMAV": (1.0, REAL32),
-    "FRAME_CLASS": (1.0, REAL32),
-    "FENCE_ENABLE": (0.0, REAL32),
-}
+UINT32 = mavlink.MAV_PARAM_TYPE_UINT32
 
 
 @dataclass
@@ -67,7 +37,7 @@ class ParamStore:
 
     def __init__(
         self,
-        defaults: dict[str, tuple[float, int]],
+        defaults: Mapping[str, tuple[float, int]],
         bytewise: bool,
         send: Callable[[mavlink.MAVLink_message], None],
     ) -> None:
@@ -85,15 +55,23 @@ class ParamStore:
         self.params[self.index[name]].value = value
         self.on_change(name, value)
 
+    def values(self) -> dict[str, float]:
+        return {p.name: p.value for p in self.params}
+
     def _encode(self, p: Param) -> float:
         if p.type == REAL32 or not self.bytewise:
             return p.value
-        return struct.unpack("<f", struct.pack("<i", int(p.value)))[0]
+        fmt = "<I" if p.type == UINT32 else "<i"
+        return float(struct.unpack("<f", struct.pack(fmt, int(p.value)))[0])
 
     def _decode(self, value: float, ptype: int) -> float:
         if ptype == REAL32 or not self.bytewise:
             return value
-        return float(struct.unpack("<i", struct.pack("<f", value))[0])
+        fmt = "<I" if ptype == UINT32 else "<i"
+        return float(struct.unpack(fmt, struct.pack("<f", value))[0])
+
+    def value_msg(self, name: str) -> mavlink.MAVLink_param_value_message:
+        return self._value_msg(self.index[name])
 
     def _value_msg(self, i: int) -> mavlink.MAVLink_param_value_message:
         p = self.params[i]

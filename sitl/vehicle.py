@@ -1,8 +1,9 @@
 """SimVehicle: wires link, mission protocol, params, autopilot and telemetry into one loop.
 
 One thread, one select() loop: no locks are needed because everything that touches vehicle
-state runs on that thread. Wall time drives I/O and telemetry rates; sim time (wall * speedup)
-drives the flight model and every autopilot timer.
+state runs on that thread. Sim time (wall time x speed-up) drives the flight, every autopilot
+timer and every telemetry rate, as on the real SITLs; the link's faults and the mission
+protocol's retries are wall-clock (they belong to the link, not the vehicle).
 """
 
 from __future__ import annotations
@@ -11,20 +12,24 @@ import math
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from .autopilot import Autopilot, Command, home_mission_item
-from .flight_model import FlightModel, Geo, Limits
+from .autopilot import Autopilot, Command
+from .flight_model import FlightModel, Geo
 from .link import Faults, Link, TcpServerTransport, UdpTransport
-from .mission_protocol import MissionHooks, MissionItem, MissionProtocol, MissionTiming
+from .mission_protocol import MissionProtocol, MissionTiming
 from .params import ParamStore
-from .personality import ArduPilotMissionHooks, make_personality
+from .personality import MISSION, Personality, make_personality
 from .telemetry import GpsNoise, Telemetry
 
 #: PX4 SITL's default home (Zurich), used when no home is given.
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+#: ArduPilot SITL puts the vehicle (and so its home) 0.1 m above the --home altitude it is given.
+ARDUPILOT_GROUND_OFFSET_M = 0.1
+MAX_WALL_STEP_S = 0.02
 
 
 @dataclass
@@ -34,9 +39,10 @@ class SimConfig:
     home: tuple[float, float, float] = DEFAULT_HOME  # lat, lon, alt AMSL
     autopilot: str = "px4"
     speedup: float = 1.0
-    udp_target: tuple[str, int] = ("127.0.0.1", 14540)
-    udp_bind: tuple[str, int] = ("127.0.0.1", 0)
-    tcp_server: int | None = None  # when set, serve TCP on this port instead of UDP
+    #: Where to send before a ground station has spoken; None: wait for one (no stray traffic).
+    udp_target: tuple[str, int] | None = ("127.0.0.1", 14540)
+    udp_bind: tuple[str, int] = ("127.0.0.1", 0)  # port 0: the OS picks one (read it from .port)
+    tcp_server: int | None = None  # when set, serve TCP on this port instead of UDP (0: any)
     bind_host: str = "127.0.0.1"
     loss_pct: float = 0.0
     latency_ms: float = 0.0
@@ -48,12 +54,61 @@ class SimConfig:
     wind: tuple[float, float] = (0.0, 0.0)  # east, north m/s
     gps_noise_m: float = 0.0
     seed: int = 0
-    prearm_s: float | None = None  # sim seconds; None = personality default (px4 0, ardupilot 5)
+    #: Sim seconds until the vehicle is ready to arm for a mission (the end of its readiness
+    #: timeline, which is scaled to fit); None: as the real one (PX4 4.2 s, ArduCopter 41.5 s).
+    prearm_s: float | None = None
     duration_s: float | None = None  # wall seconds; None = run until stopped
     sysid: int = 1
     compid: int = 1
     mission_timing: MissionTiming = field(default_factory=MissionTiming)
+    #: Sim-time rate cap of the streams the tool does not use (None: the real rates).
+    unused_stream_cap_hz: float | None = 2.0
     verbose: bool = False
+
+
+def build(
+    c: SimConfig, send: Callable[[mavlink.MAVLink_message], None], log: Callable[[str], None]
+) -> tuple[Personality, ParamStore, MissionProtocol, Autopilot, Telemetry]:
+    """The vehicle without its link (SimVehicle wires a socket; `headless` a list)."""
+    p = make_personality(c.autopilot)
+    lat, lon, alt = c.home
+    if p.name == "ardupilot":
+        alt += ARDUPILOT_GROUND_OFFSET_M
+    home = Geo(lat, lon, alt)
+    params = ParamStore(p.params, p.param_bytewise, send)
+    for name in ("MAV_SYS_ID", "MAV_SYSID"):
+        if name in params.index:
+            params.params[params.index[name]].value = float(c.sysid)
+    missions = MissionProtocol(
+        send,
+        p,
+        c.mission_timing,
+        reject_upload=c.reject_upload,
+        reject_result=c.reject_result,
+        corrupt_download=c.corrupt_download,
+        log=log,
+    )
+    model = FlightModel(c.wind)
+    scale = 1.0 if c.prearm_s is None else (c.prearm_s / p.ready_s if p.ready_s > 0 else 0.0)
+    cls = _autopilot_class(p)
+    ap = cls(p, home, params, missions, model, send, scale, log)
+    missions.home = lambda: ap.home if ap.home_set else None
+    missions.current_seq = lambda: ap.run.seq
+    missions.say = ap.text
+    missions.status = lambda: ap.status
+    missions.changed = ap.mission_changed
+    telemetry = Telemetry(ap, send, GpsNoise(c.gps_noise_m, c.seed), log, c.unused_stream_cap_hz)
+    return p, params, missions, ap, telemetry
+
+
+def _autopilot_class(p: Personality) -> type[Autopilot]:
+    if p.name == "px4":
+        from .px4 import Px4Autopilot
+
+        return Px4Autopilot
+    from .ardupilot import ArduCopterAutopilot
+
+    return ArduCopterAutopilot
 
 
 class SimVehicle:
@@ -61,7 +116,6 @@ class SimVehicle:
 
     def __init__(self, config: SimConfig) -> None:
         self.config = c = config
-        self.personality = make_personality(c.autopilot)
         self.log_lines: list[str] = []
         if c.tcp_server is not None:
             transport: UdpTransport | TcpServerTransport = TcpServerTransport((c.bind_host, c.tcp_server))
@@ -69,43 +123,20 @@ class SimVehicle:
             transport = UdpTransport(c.udp_bind, c.udp_target)
         faults = Faults(c.loss_pct, c.latency_ms, c.drop_at_s, c.drop_for_s, c.seed)
         self.link = Link(transport, faults, c.sysid, c.compid)
-        home = Geo(*c.home)
-        self.params = ParamStore(self.personality.params, self.personality.param_bytewise, self.link.send)
-        hooks: MissionHooks = (
-            ArduPilotMissionHooks(self._home_item) if self.personality.home_in_mission else MissionHooks()
+        self.t_sim = 0.0
+        self.personality, self.params, self.missions, self.autopilot, self.telemetry = build(
+            c, self.link.send, self.log
         )
-        self.missions = MissionProtocol(
-            self.link.send,
-            hooks,
-            c.mission_timing,
-            reject_upload=c.reject_upload,
-            reject_result=c.reject_result,
-            corrupt_download=c.corrupt_download,
-            log=self.log,
-        )
-        self.model = FlightModel(Limits(), c.wind)
-        prearm = self.personality.default_prearm_s if c.prearm_s is None else c.prearm_s
-        self.autopilot = Autopilot(
-            self.personality, home, self.params, self.missions, self.model, self.link.send, prearm, self.log
-        )
-        hooks.changed = self.autopilot.mission_changed  # type: ignore[method-assign]
-        if self.personality.home_in_mission:
-            self.missions.clear(mavlink.MAV_MISSION_TYPE_ALL)
-        self.telemetry = Telemetry(self.autopilot, self.link.send, GpsNoise(c.gps_noise_m, c.seed), self.log)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.gcs_seen = False
-
-    def _home_item(self) -> MissionItem:
-        ap = getattr(self, "autopilot", None)
-        return ap.home_item() if ap is not None else home_mission_item(Geo(*self.config.home))
 
     # -- lifecycle -------------------------------------------------------------------------------
 
     @property
     def port(self) -> int:
-        """Local port: the UDP socket the vehicle sends from, or the TCP server port."""
-        return self.link.transport.local_port  # type: ignore[attr-defined]
+        """Local port: the UDP socket the vehicle listens and sends on, or the TCP server port."""
+        return self.link.transport.local_port
 
     def describe(self) -> str:
         return f"{self.personality.name} sysid {self.config.sysid} {self.link.transport.describe()}"
@@ -128,12 +159,22 @@ class SimVehicle:
         self.stop()
 
     def log(self, line: str) -> None:
-        stamped = f"[{self.autopilot.t if hasattr(self, 'autopilot') else 0.0:8.2f}] {line}"
+        ap = getattr(self, "autopilot", None)
+        stamped = f"[{ap.t if ap is not None else 0.0:8.2f}] {line}"
         self.log_lines.append(stamped)
         if len(self.log_lines) > 5000:
             del self.log_lines[:1000]
         if self.config.verbose:
             print(stamped, file=sys.stderr, flush=True)
+
+    def _clock_running(self) -> bool:
+        """ArduPilot's SITL starts its simulation when the first client connects on TCP."""
+        t = self.link.transport
+        return not (
+            self.personality.name == "ardupilot"
+            and isinstance(t, TcpServerTransport)
+            and not t.ever_connected
+        )
 
     def run(self) -> None:
         """Blocking main loop; returns when stop() is called or duration_s elapses."""
@@ -141,19 +182,22 @@ class SimVehicle:
         t0 = last = time.monotonic()
         try:
             while not self._stop.is_set():
-                msgs = self.link.poll(0.01)
+                wait = (self.telemetry.next_due() - self.autopilot.t) / max(c.speedup, 1e-3)
+                msgs = self.link.poll(max(0.0005, min(0.005, wait)))
                 now = time.monotonic()
                 for m in msgs:
                     try:
                         self._dispatch(m, now)
                     except Exception as e:  # a malformed request must never kill the vehicle
                         self.log(f"error handling {m.get_type()}: {e!r}")
-                # Cap the step so a starved thread slows sim time instead of teleporting the vehicle.
-                self.autopilot.step(min(now - last, 0.1) * c.speedup)
+                # Cap the step so a starved thread slows sim time (as a lock-step SITL does)
+                # instead of skipping: rates per sim second stay right on a busy machine.
+                if self._clock_running():
+                    self.autopilot.step(min(now - last, MAX_WALL_STEP_S) * c.speedup)
+                    self.telemetry.tick(self.autopilot.t)
                 last = now
                 self.missions.tick(now)
                 self.params.tick()
-                self.telemetry.tick(now)
                 if c.duration_s is not None and now - t0 >= c.duration_s:
                     break
         finally:
@@ -176,6 +220,7 @@ class SimVehicle:
         if not self._for_us(m):
             return
         src = (m.get_srcSystem(), m.get_srcComponent())
+        ap = self.autopilot
         if kind in MissionProtocol.HANDLED:
             self.missions.handle(m, now)
         elif kind in ("COMMAND_LONG", "COMMAND_INT"):
@@ -184,24 +229,24 @@ class SimVehicle:
             self.params.handle(m)
         elif kind == "SET_MODE":
             mode = self.personality.mode_from_custom(m.custom_mode)
-            res = mavlink.MAV_RESULT_UNSUPPORTED if mode is None else self.autopilot.set_mode(mode)
-            if self.personality.name == "ardupilot":
+            res = mavlink.MAV_RESULT_UNSUPPORTED if mode is None else ap.set_mode(mode)
+            if getattr(self.personality, "ack_set_mode_message", False):
                 self.link.send(mavlink.MAVLink_command_ack_message(mavlink.MAVLINK_MSG_ID_SET_MODE, res))
         elif kind == "MISSION_SET_CURRENT":
-            self.autopilot.set_current(m.seq)
-            self.autopilot.dirty.add("MISSION_CURRENT")
+            ap.set_current(m.seq)
         elif kind == "REQUEST_DATA_STREAM":
             self.telemetry.request_data_stream(m)
         elif kind == "TIMESYNC":
             if m.tc1 == 0:
-                self.link.send(mavlink.MAVLink_timesync_message(time.monotonic_ns(), m.ts1, *src))
+                self.link.send(mavlink.MAVLink_timesync_message(int(ap.t * 1e9), m.ts1, *src))
         elif kind == "PING" and m.target_system == 0:
             self.link.send(mavlink.MAVLink_ping_message(m.time_usec, m.seq, *src))
 
     def _command(self, m: mavlink.MAVLink_message, src: tuple[int, int]) -> None:
         if m.get_type() == "COMMAND_INT":
-            p5 = m.x * 1e-7 if m.frame in (0, 3, 5, 6, 10, 11) else float(m.x)
-            p6 = m.y * 1e-7 if m.frame in (0, 3, 5, 6, 10, 11) else float(m.y)
+            geo = m.frame in (0, 3, 5, 6, 10, 11)
+            p5 = m.x * 1e-7 if geo else float(m.x)
+            p6 = m.y * 1e-7 if geo else float(m.y)
             params = (m.param1, m.param2, m.param3, m.param4, p5, p6, m.z)
             cmd = Command(m.command, params, m.frame, True, src)
         else:
@@ -221,3 +266,6 @@ class SimVehicle:
         self.link.send(mavlink.MAVLink_command_ack_message(cmd.command, result, 0, 0, *src))
         if followup is not None:
             followup()
+
+
+__all__ = ["DEFAULT_HOME", "MISSION", "SimConfig", "SimVehicle", "build"]

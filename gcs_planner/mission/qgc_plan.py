@@ -22,14 +22,16 @@ import json
 import math
 from typing import Any
 
-from gcs_planner.errors import MissionFileError
+from gcs_planner.errors import MissionFileError, brief
 from gcs_planner.mission.items import (
     CMD_NAV_WAYPOINT,
     FRAME_GLOBAL,
     FRAME_GLOBAL_RELATIVE_ALT,
     FRAME_MISSION,
     Dialect,
+    FenceCircle,
     FencePolygon,
+    FenceZone,
     Mission,
     MissionItem,
     RallyPoint,
@@ -68,8 +70,17 @@ def write_plan(mission: Mission) -> str:
             "polygons": [
                 {"version": 1, "inclusion": p.inclusion, "polygon": [[lat, lon] for lat, lon in p.vertices]}
                 for p in mission.fence
+                if isinstance(p, FencePolygon)
             ],
-            "circles": [],
+            "circles": [
+                {
+                    "version": 1,
+                    "inclusion": c.inclusion,
+                    "circle": {"center": [c.lat, c.lon], "radius": _num(c.radius_m)},
+                }
+                for c in mission.fence
+                if isinstance(c, FenceCircle)
+            ],
         },
         "rallyPoints": {"version": 2, "points": [[p.lat, p.lon, _num(p.alt_m)] for p in mission.rally]},
     }
@@ -108,13 +119,18 @@ def _item_json(item: MissionItem, jump_id: int) -> dict[str, Any]:
 def read_plan(text: str) -> Mission:
     """Parse a .plan; every problem becomes a one-line MissionFileError."""
     try:
-        doc = json.loads(text)
+        # a 400-digit number reads as the float it overflows to (then refused), not a Python int
+        doc = json.loads(text, parse_int=lambda d: int(d) if len(d) <= 18 else float(d))
     except json.JSONDecodeError as exc:
         raise MissionFileError(f"not a .plan file: invalid JSON ({exc.msg} at line {exc.lineno})") from None
+    except RecursionError:
+        raise MissionFileError("not a .plan file: the JSON is nested too deeply") from None
+    except ValueError as exc:
+        raise MissionFileError(f"not a .plan file: {exc}") from None
     if not isinstance(doc, dict):
         raise MissionFileError("not a .plan file: the top level must be a JSON object")
     if doc.get("fileType") != "Plan":
-        raise MissionFileError(f'not a .plan file: fileType is {doc.get("fileType")!r}, expected "Plan"')
+        raise MissionFileError(f'not a .plan file: fileType is {brief(doc.get("fileType"))}, expected "Plan"')
     _version(doc, "version", 1, ".plan")
     for section in ("mission", "geoFence", "rallyPoints"):
         if not isinstance(doc.get(section), dict):
@@ -122,8 +138,10 @@ def read_plan(text: str) -> Mission:
     mission = doc["mission"]
     _version(mission, "version", 2, "mission")
     firmware = mission.get("firmwareType")
-    if firmware not in _DIALECT:
-        raise MissionFileError(f"mission firmwareType {firmware!r} is not supported (12 PX4, 3 ArduPilot)")
+    if not isinstance(firmware, int) or firmware not in _DIALECT:
+        raise MissionFileError(
+            f"mission firmwareType {brief(firmware)} is not supported (12 PX4, 3 ArduPilot)"
+        )
     dialect: Dialect = _DIALECT[firmware]  # type: ignore[assignment]
     home = mission.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3 and all(_is_number(v) for v in home)):
@@ -163,13 +181,13 @@ def _read_item(raw: Any, n: int, seq: int) -> MissionItem:
         raise MissionFileError(f"{where} must be a JSON object")
     kind = raw.get("type")
     if kind == "ComplexItem":
-        sub = raw.get("complexItemType", "?")
+        sub = brief(raw.get("complexItemType", "?"))
         raise MissionFileError(
             f"{where} is a ComplexItem ({sub}); survey/complex items are not supported, "
             "only SimpleItem waypoints"
         )
     if kind != "SimpleItem":
-        raise MissionFileError(f"{where} has type {kind!r}; only SimpleItem is supported")
+        raise MissionFileError(f"{where} has type {brief(kind)}; only SimpleItem is supported")
     for key in ("command", "frame"):
         if not isinstance(raw.get(key), int) or isinstance(raw.get(key), bool) or raw[key] < 0:
             raise MissionFileError(f"{where} {key} must be a non-negative integer")
@@ -203,10 +221,8 @@ def _read_item(raw: Any, n: int, seq: int) -> MissionItem:
     )
 
 
-def _read_fence(fence: dict[str, Any]) -> tuple[FencePolygon, ...]:
+def _read_fence(fence: dict[str, Any]) -> tuple[FenceZone, ...]:
     _version(fence, "version", 2, "geoFence")
-    if fence.get("circles"):
-        raise MissionFileError("geoFence circles are not supported (polygons only)")
     polygons = fence.get("polygons", [])
     if not isinstance(polygons, list):
         raise MissionFileError("geoFence polygons must be a list")
@@ -228,6 +244,28 @@ def _read_fence(fence: dict[str, Any]) -> tuple[FencePolygon, ...]:
         if len(result.vertices) < 3:
             raise MissionFileError(f"{where} needs at least 3 vertices")
         out.append(result)
+    return tuple(out) + _read_circles(fence.get("circles", []))
+
+
+def _read_circles(circles: Any) -> tuple[FenceZone, ...]:
+    """QGroundControl's `{"circle": {"center": [lat, lon], "radius": m}, "inclusion": bool}`."""
+    if not isinstance(circles, list):
+        raise MissionFileError("geoFence circles must be a list")
+    out: list[FenceZone] = []
+    for n, c in enumerate(circles, start=1):
+        where = f"geoFence circle {n}"
+        body = c.get("circle") if isinstance(c, dict) else None
+        centre = body.get("center") if isinstance(body, dict) else None
+        radius = body.get("radius") if isinstance(body, dict) else None
+        if not (isinstance(centre, list) and len(centre) >= 2 and all(_is_number(v) for v in centre[:2])):
+            raise MissionFileError(f"{where} needs a center [lat, lon]")
+        if not (_is_number(radius) and math.isfinite(float(radius)) and float(radius) > 0):  # type: ignore[arg-type]
+            raise MissionFileError(f"{where} radius must be a positive number of metres, got {radius!r}")
+        inclusion = c.get("inclusion", True)
+        if not isinstance(inclusion, bool):
+            raise MissionFileError(f"{where} inclusion must be true or false")
+        _check_lat_lon(centre[0], centre[1], where)
+        out.append(FenceCircle(inclusion, float(centre[0]), float(centre[1]), float(radius)))  # type: ignore[arg-type]
     return tuple(out)
 
 
@@ -248,7 +286,7 @@ def _read_rally(rally: dict[str, Any]) -> tuple[RallyPoint, ...]:
 def _version(obj: dict[str, Any], key: str, expected: int, what: str) -> None:
     found = obj.get(key)
     if found != expected or isinstance(found, bool):
-        raise MissionFileError(f"{what} version {found!r} is not supported (expected {expected})")
+        raise MissionFileError(f"{what} version {brief(found)} is not supported (expected {expected})")
 
 
 def _is_number(value: Any) -> bool:

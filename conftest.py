@@ -6,7 +6,7 @@ import os
 import sys
 from pathlib import Path
 
-SHARED_SITL = Path(__file__).resolve().parents[1].parent / "shared" / "sitl"
+SHARED_SITL = Path(__file__).resolve().parent.parent / "shared" / "sitl"
 
 
 def _numba_without_tests_on_path() -> None:

@@ -3,28 +3,9 @@
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 SHARED_SITL = Path(__file__).resolve().parent.parent / "shared" / "sitl"
-
-
-def _numba_without_tests_on_path() -> None:
-    """numba's optional coverage support does `import coverage` the first time it compiles; with
-    tests/ on sys.path, tests/coverage (a namespace package) would be taken for the coverage tool
-    and break every compile in a fresh checkout. Decide that import once, without tests/."""
-    here = str(Path(__file__).resolve().parent)
-    saved = list(sys.path)
-    sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(here)]
-    try:
-        import numba.misc.coverage_support  # noqa: F401
-    except ImportError:
-        pass
-    finally:
-        sys.path[:] = saved
-
-
-_numba_without_tests_on_path()
 
 
 def pytest_configure(config) -> None:

@@ -257,6 +257,10 @@ class MissionProtocol:
         elif kind == "MISSION_ACK":
             up = self.upload
             if up is not None and up.partner == partner and up.mission_type == mtype:
+                if msg.type == mavlink.MAV_MISSION_UNSUPPORTED and self.p.nack_switches_int():
+                    self.int_mode = not self.int_mode
+                    self._request(up, now)
+                    return
                 self.log(f"upload of type {mtype} cancelled by GCS (ack {msg.type})")
                 self.upload = None
         elif kind == "MISSION_CLEAR_ALL":

@@ -208,6 +208,11 @@ class Personality:
         """Whether the next item request is MISSION_REQUEST_INT (else MISSION_REQUEST)."""
         return True
 
+    def nack_switches_int(self) -> bool:
+        """Whether a MISSION_ACK UNSUPPORTED from the ground station during an upload means "ask
+        in the other form" (the request is re-sent as the other message) rather than "cancel"."""
+        return False
+
     def item_texts(self, msg_type: str, mission_type: int) -> tuple[str, ...]:
         """Texts on receiving an item of this message type (e.g. a deprecation warning)."""
         return ()

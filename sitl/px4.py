@@ -193,6 +193,12 @@ class Px4(Personality):
         MISSION_ITEM_INT has arrived on the link (so the very first request is MISSION_REQUEST)."""
         return int_mode
 
+    def nack_switches_int(self) -> bool:
+        """PX4's mavlink_mission.cpp (handle_mission_ack, GETLIST state): "INT or float mode is
+        not supported" flips the mode and re-sends the request. MAVSDK relies on it: it answers
+        PX4's first MISSION_REQUEST with MISSION_ACK UNSUPPORTED to get MISSION_REQUEST_INT."""
+        return True
+
     def check_item(self, item: MissionItem) -> Rejection | None:
         frame, cmd = item.frame, item.command
         if item.mission_type == MISSION:
@@ -591,9 +597,11 @@ class Px4Autopilot(Autopilot):
             self.dirty.add("EXTENDED_SYS_STATE")
             if on_ground:
                 self.info("Takeoff detected")
-            self.tasks.extend(Fly(_given(pth)) for pth in climb())
-            self.tasks.append(Wait(TAKEOFF_SETTLE_S))
-            self.tasks.append(Call(done))
+            # Right after this call (tasks[0]), before whatever the caller queued after the
+            # takeoff (a mission started on the ground flies its first waypoint after the climb).
+            steps: list[Task] = [*(Fly(_given(pth)) for pth in climb()), Wait(TAKEOFF_SETTLE_S), Call(done)]
+            for k, step in enumerate(steps, start=1):
+                self.tasks.insert(k, step)
 
         def done() -> None:
             self.climbing = False

@@ -158,5 +158,5 @@ def test_ctrl_c_commands_rtl_and_confirms_it(tmp_path):
     assert rep["aborted"] == "rtl" and rep["abort_confirmed"] and rep["landed"] and rep["disarmed"]
     assert not rep["completed"]
     events = (out / "sitl-events.log").read_text()
-    assert "mode RTL" in events
+    assert "mode AUTO.RTL" in events  # the bundled default is PX4: its mode names (FACTS.md section 4)
     assert "Traceback" not in stderr

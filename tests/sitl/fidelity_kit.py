@@ -26,8 +26,10 @@ ROOT = Path(__file__).resolve().parents[2]
 FIG5 = ROOT / "missions" / "fig5_nine.geojson"
 HOME = (2.8167, 101.5012, 12.0)  # fig5_nine's start (lat, lon, AMSL)
 #: Real SITL speed-ups: both run their timers in sim time. ArduCopter at 20 slows its streams
-#: when this client falls behind on TCP (2 Hz requested, 1 Hz seen), at 10 it keeps them.
-REAL_SPEEDUP = {"px4": 8.0, "ardupilot": 10.0}
+#: when this client falls behind on TCP (2 Hz requested, 1 Hz seen), at 10 it keeps them. PX4
+#: at 4, as `gcs-plan upload --sitl px4` starts it: on this shared 2-core machine SIH at 8 fell
+#: behind (achieved 4.6-4.7 of 5 in the probe runs) and its lockstep stretched the sim clock.
+REAL_SPEEDUP = {"px4": 4.0, "ardupilot": 10.0}
 #: The bundled vehicle runs at the same speed-up, so the two clocks stay roughly in step.
 SIM_SPEEDUP = REAL_SPEEDUP
 

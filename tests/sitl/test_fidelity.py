@@ -81,8 +81,10 @@ KNOWN: dict[str, dict[str, Any]] = {
         "texts_may_be_lost": False,
         "same_moment": set(),
         # SYS_STATUS: the real one reports MAV_SYS_STATUS_GEOFENCE enabled in some runs and not
-        # in others (no fence, FENCE_ENABLE 0); the bundled one never does. Compared without it.
-        "sensor_bits_vary": mav.MAV_SYS_STATUS_GEOFENCE,
+        # in others (no fence, FENCE_ENABLE 0), and MAV_SYS_STATUS_LOGGING enabled in some runs
+        # (0x5361fc2f) and not in others (0x5261fc2f), both disarmed at the same moment after
+        # boot; the bundled one reports neither as enabled. Compared without them.
+        "sensor_bits_vary": mav.MAV_SYS_STATUS_GEOFENCE | mav.MAV_SYS_STATUS_LOGGING,
     },
 }  # fmt: skip
 

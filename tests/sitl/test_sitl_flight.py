@@ -9,40 +9,48 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from sitl_testkit import HOME, Gcs, free_port, offset, upload
 
 from sitl import SimConfig, SimVehicle
-from sitl.flight_model import FlightModel, Limits, Setpoint
+from sitl.flight_model import FlightModel, Path
 from sitl.personality import Mode
+from sitl.profile import plan, scurve
 
 REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+MIS = mav.MAV_FRAME_MISSION
 WP = mav.MAV_CMD_NAV_WAYPOINT
 TAKEOFF = mav.MAV_CMD_NAV_TAKEOFF
 
 
-def _fly(model: FlightModel, sp: Setpoint, seconds: float) -> None:
-    for _ in range(round(seconds / 0.05)):
-        model.step(0.05, sp, True)
-
-
-def test_flight_model_limits_and_wind():
-    m = FlightModel(Limits(max_speed_h=12, accel_h=3, climb=3, descent=1.5))
-    _fly(m, Setpoint(0, 0, 10, 5), 1.0)
-    assert 2.5 < m.state.vu <= 3.0  # climb-rate limited
-    _fly(m, Setpoint(0, 0, 10, 5), 10)
-    assert abs(m.state.u - 10) < 0.05 and m.state.vu == 0
-    _fly(m, Setpoint(0, 1000, 10, 5), 0.5)
-    assert m.state.ground_speed <= 1.5 + 1e-6  # acceleration limit: 3 m/s² * 0.5 s
-    _fly(m, Setpoint(0, 1000, 10, 5), 5)
-    assert abs(m.state.ground_speed - 5) < 1e-6 and abs(m.state.yaw) < 0.01  # heading north
-    _fly(m, Setpoint(0, 0, 10, 5), 60)
-    assert math.hypot(m.state.e, m.state.n) < 0.1
+def test_flight_model_flies_its_profile_and_wind_caps_ground_speed():
+    """A path is flown exactly as its jerk-limited profile (PX4 defaults: 5 m/s, 3 m/s², 4 m/s³),
+    never faster than the peak, ending at rest on the end point; a headwind caps the ground speed."""
+    prof = plan(100.0, 0.0, 0.0, 5.0, scurve(3.0, 4.0), 4.0)
+    assert abs(prof.length - 100.0) < 1e-6 and prof.cruise_speed == 5.0
+    m = FlightModel()
+    m.state.on_ground = False
+    m.state.u = 10.0
+    m.fly(Path((0.0, 0.0, 10.0), (0.0, 100.0, 10.0), prof))
+    t, top = 0.0, 0.0
+    while not m.idle:
+        m.step(0.05, True)
+        t += 0.05
+        top = max(top, m.state.ground_speed)
+        assert abs(m.state.e) < 1e-9 and abs(m.state.u - 10.0) < 1e-9  # on the line
+    assert abs(t - prof.duration) < 0.06 and top <= 5.0 + 1e-9
+    assert abs(m.state.n - 100.0) < 1e-6 and m.state.ground_speed < 1e-6
+    assert abs(m.state.yaw) < 0.01  # heading north
     # 10 m/s headwind with a 12 m/s airspeed limit: only 2 m/s over the ground.
-    w = FlightModel(Limits(max_speed_h=12), wind_en=(0.0, -10.0))
-    _fly(w, Setpoint(0, 0, 10, 5), 5)
-    _fly(w, Setpoint(0, 1000, 10, 8), 10)
-    assert abs(w.state.vn - 2.0) < 0.05 and abs(w.airspeed() - 12.0) < 0.05
-    assert abs(w.state.e) < 0.01  # cross-track held
+    w = FlightModel(wind_en=(0.0, -10.0))
+    assert abs(w.ground_speed_cap(0.0, 1.0, 12.0) - 2.0) < 1e-9
+    assert abs(w.ground_speed_cap(0.0, -1.0, 12.0) - 22.0) < 1e-9
 
 
-def _arm_and_start(gcs: Gcs) -> None:
+def _arm_and_start(v: SimVehicle, gcs: Gcs) -> None:
+    """Each autopilot's own path, once the vehicle's own checks pass (FACTS.md section 5): PX4
+    arms in Hold and MISSION_START starts the mission; ArduCopter arms in GUIDED (its EKF must use
+    GPS first, ~41.5 s sim) and MISSION_START switches to AUTO."""
+    ardupilot = v.autopilot.p.name == "ardupilot"
+    assert _wait(lambda: v.autopilot.arm_refusal(Mode.GUIDED if ardupilot else None) is None, 5.0)
+    if ardupilot:
+        assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4).result == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(mav.MAV_CMD_MISSION_START, 0, 0).result == mav.MAV_RESULT_ACCEPTED
 
@@ -60,22 +68,25 @@ def test_px4_mission_hold_speed_do_items_then_loiter(sim):
     v, gcs = sim(speedup=20)
     items = [
         (REL, TAKEOFF, 0, 0, 0, math.nan, *HOME[:2], 10),
-        (REL, mav.MAV_CMD_DO_CHANGE_SPEED, 1, 10, -1, 0, 0, 0, 0),
+        # DO items in frame 2: the real PX4 refuses them in any positional frame (FACTS.md 1a)
+        (MIS, mav.MAV_CMD_DO_CHANGE_SPEED, 1, 10, -1, 0, 0, 0, 0),
         (REL, WP, 4.0, 0, 0, 0, *offset(100, 0), 10),  # hold 4 s
-        (REL, mav.MAV_CMD_IMAGE_START_CAPTURE, 0, 2, 0, 0, 0, 0, 0),
+        (MIS, mav.MAV_CMD_IMAGE_START_CAPTURE, 0, 2, 0, 0, 0, 0, 0),
         (REL, WP, 0, 5.0, 0, 0, *offset(100, 100), 20),
     ]
     assert upload(gcs, items).type == mav.MAV_MISSION_ACCEPTED
     t_start = v.autopilot.t
-    _arm_and_start(gcs)
-    reached = []
-    while len(reached) < 5:
+    _arm_and_start(v, gcs)
+    # The real PX4 re-sends the last reached seq at ~1 Hz sim and never reports the TAKEOFF item
+    # (FACTS.md section 6): the first time each seq is reported.
+    reached: dict[int, float] = {}
+    while 4 not in reached:
         m = gcs.recv("MISSION_ITEM_REACHED", 10.0)
         assert m is not None, v.log_lines[-10:]
-        reached.append((m.seq, v.autopilot.t - t_start))
-    assert [s for s, _ in reached] == [0, 1, 2, 3, 4]
+        reached.setdefault(m.seq, v.autopilot.t - t_start)
+    assert list(reached) == [1, 2, 3, 4], reached
     # 100 m at 10 m/s (DO_CHANGE_SPEED) plus 4 s hold; at PX4's default 5 m/s it would be >20 s.
-    leg = reached[2][1] - reached[1][1]
+    leg = reached[2] - reached[1]
     assert 14.0 < leg < 19.0, leg
     cur = gcs.recv("MISSION_CURRENT", 3.0, cond=lambda m: m.mission_state == mav.MISSION_STATE_COMPLETE)
     assert cur.seq == 4 and cur.total == 5
@@ -97,21 +108,24 @@ def test_px4_rtl_item_lands_and_disarms(sim):
     v, gcs = sim(speedup=20)
     items = [
         (REL, WP, 0, 0, 0, 0, *offset(30, 0), 8),  # no takeoff item: PX4 climbs first
-        (REL, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0),
+        (MIS, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0),
     ]
-    upload(gcs, items)
-    _arm_and_start(gcs)
+    assert upload(gcs, items).type == mav.MAV_MISSION_ACCEPTED
+    _arm_and_start(v, gcs)
     assert _wait(lambda: not v.autopilot.armed, 15.0), v.log_lines[-10:]
     assert "reached 1" in v.autopilot.events and v.autopilot.model.state.on_ground
     assert "Disarmed by landing" in v.autopilot.events
 
 
 def test_ardupilot_rules(sim):
-    v, gcs = sim(autopilot="ardupilot", speedup=1, prearm_s=0.5)
+    v, gcs = sim(autopilot="ardupilot", speedup=1, prearm_s=3.0)
     gcs.mav.request_data_stream_send(1, 1, mav.MAV_DATA_STREAM_EXTENDED_STATUS, 4, 1)
     ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == mav.MAV_RESULT_FAILED
-    assert "PreArm: EKF attitude is bad" in v.autopilot.events
+    # ArduCopter 4.7's refusal texts right after boot (FACTS.md section 5, readiness timeline;
+    # here compressed into prearm_s, so which of the two depends on the moment)
+    refusals = {e for e in v.autopilot.events if e.startswith("Arm: ")}
+    assert refusals & {"Arm: System not initialised", "Arm: EKF attitude is bad"}, refusals
     sys_status = gcs.recv("SYS_STATUS")
     assert not sys_status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK
     assert gcs.recv(
@@ -126,6 +140,7 @@ def test_ardupilot_rules(sim):
     dummy = (REL, WP, 0, 0, 0, 0, 0.0, 0.0, 0.0)
     upload(gcs, [dummy, (REL, WP, 0, 0, 0, 0, *offset(20, 0), 10)])
     assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4).result == mav.MAV_RESULT_ACCEPTED  # GUIDED
+    assert _wait(lambda: v.autopilot.arm_refusal() is None, 3.0)  # its EKF uses GPS (end of prearm_s)
     assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 3).result == mav.MAV_RESULT_FAILED
     assert "Auto: Missing Takeoff Cmd" in v.autopilot.events
@@ -143,9 +158,9 @@ def test_ardupilot_mission_auto_during_rtl_and_seq_back_to_zero(sim):
         (REL, WP, 0, 0, 0, 0, *offset(40, 0), 10),
         (REL, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0),
     ]
-    upload(gcs, items)
-    assert _wait(lambda: v.autopilot.prearm_ok(), 3.0)
-    _arm_and_start(gcs)
+    assert _wait(lambda: v.autopilot.home_set, 3.0)  # ArduCopter refuses uploads before it has home
+    assert upload(gcs, items).type == mav.MAV_MISSION_ACCEPTED
+    _arm_and_start(v, gcs)
     assert gcs.recv("MISSION_CURRENT", 10.0, cond=lambda m: m.seq == 3) is not None
     hb = gcs.recv("HEARTBEAT")
     assert hb.custom_mode == 3  # still AUTO while executing the RTL item
@@ -166,8 +181,8 @@ def test_link_drop_silences_both_directions_then_resumes(sim):
 
 def test_loss_is_seeded_and_roughly_right(sim):
     v, gcs = sim(loss_pct=50, seed=3)
-    n_hb = sum(m.get_type() == "GLOBAL_POSITION_INT" for m in gcs.drain(2.0))
-    assert 5 <= n_hb <= 15  # 10 Hz, half lost
+    n_pos = sum(m.get_type() == "GLOBAL_POSITION_INT" for m in gcs.drain(2.0))
+    assert 30 <= n_pos <= 70, n_pos  # PX4 streams it at 50 Hz unasked (FACTS.md 3a), half lost
     assert v.link.stats.dropped_out > 0
 
 
@@ -185,10 +200,11 @@ def test_gps_noise_seeded(sim):
 
 def test_tcp_server_transport():
     port = free_port(kind=1)
-    v = SimVehicle(SimConfig(tcp_server=port, autopilot="ardupilot")).start()
+    v = SimVehicle(SimConfig(tcp_server=port, autopilot="ardupilot", speedup=20)).start()
     try:
         gcs = Gcs(f"tcp:127.0.0.1:{port}")
         assert gcs.recv("HEARTBEAT", 3.0).autopilot == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
+        assert _wait(lambda: v.autopilot.home_set, 3.0)  # ArduCopter sets home ~20 s sim after boot
         assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION).result == 0
         home = gcs.recv("HOME_POSITION", 3.0)
         assert home.latitude == round(v.config.home[0] * 1e7)

@@ -72,6 +72,28 @@ def plan(ardupilot: bool) -> list[MissionItem]:
     return [_item(i, c, la, lo, z, p4) for i, (c, la, lo, z, p4) in enumerate(pts)]
 
 
+def held_by_arducopter(items: list[MissionItem]) -> list[MissionItem]:
+    """What the real ArduCopter 4.7 gives back for these items (FACTS.md section 0, probes
+    `frames` and `values` on ../shared/sitl): frame 6 is held as 3, NAV_TAKEOFF's param4 as 0
+    and NAV_LAND's param4 as 1."""
+    out = []
+    for it in items:
+        d = {k: getattr(it, k) for k in MISSION_ITEM_FIELDS}
+        d["frame"] = {6: 3, 5: 0}.get(d["frame"], d["frame"])
+        if it.command == 22:
+            d["param4"] = 0.0
+        elif it.command == 21:
+            d["param4"] = 1.0
+        out.append(MissionItem(**d))
+    return out
+
+
+MISSION_ITEM_FIELDS = (
+    "seq", "frame", "command", "current", "autocontinue", "param1", "param2", "param3", "param4", "x", "y",
+    "z", "mission_type",
+)  # fmt: skip
+
+
 def _same(a: MissionItem, b: MissionItem) -> bool:
     fa = (a.seq, a.frame, a.command, a.x, a.y, a.z, a.param1, a.param2, a.param3)
     fb = (b.seq, b.frame, b.command, b.x, b.y, b.z, b.param1, b.param2, b.param3)
@@ -138,11 +160,18 @@ def test_mavsdk_full_mission(ardupilot: bool):
                 await d.tel.set_rate_position(5.0)
                 await request_interval(d, 1, 2.0)  # SYS_STATUS
             await wait_health(d)
+            if ardupilot:
+                # MAVSDK's health is green ~20 s sim before the real ArduCopter's EKF uses GPS
+                # (~41.5 s sim; until then AUTO is refused: "requires position", FACTS.md section 5).
+                # Wait for the vehicle's own state, as gcs_planner.vehicle.connect does.
+                while v.autopilot.status.get("position") is not True:
+                    await asyncio.sleep(0.1)
             items = plan(ardupilot)
             await d.mission.upload_mission(items)
             got = await d.mission.download_mission()
             assert len(got) == len(items)
-            assert all(_same(a, b) for a, b in zip(got[1:], items[1:], strict=True))
+            stored = held_by_arducopter(items) if ardupilot else items
+            assert all(_same(a, b) for a, b in zip(got[1:], stored[1:], strict=True)), [vars(g) for g in got]
             if ardupilot:
                 assert got[0].x == round(HOME[0] * 1e7) and got[0].frame == 0  # home, not what we sent
             else:
@@ -158,7 +187,13 @@ def test_mavsdk_full_mission(ardupilot: bool):
             assert len(fence) == 4 and {f.command for f in fence} == {5001}
             progress = await fly(d, items, 1 if ardupilot else 0)
             total = len(items)
-            assert (total, total) in progress, progress
+            if ardupilot:
+                # The real ArduCopter has no COMPLETE after a LAND item: MISSION_CURRENT stays on the
+                # LAND item, and after the disarm its mission pointer resets to 1 (FACTS.md section 6).
+                assert progress[-1] == (total - 1, total) or (1, total) in progress[-2:], progress
+                assert (total - 1, total) in progress, progress
+            else:
+                assert (total, total) in progress, progress
             assert not v.autopilot.armed
 
     try:

@@ -14,6 +14,9 @@ REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 WP = mav.MAV_CMD_NAV_WAYPOINT
 FENCE = mav.MAV_MISSION_TYPE_FENCE
 RALLY = mav.MAV_MISSION_TYPE_RALLY
+#: The real PX4 asks for the first item of a link's first upload with MISSION_REQUEST and switches
+#: to MISSION_REQUEST_INT once a MISSION_ITEM_INT arrives (FACTS.md section 1a, probe tool_plans).
+REQUESTS = ["MISSION_REQUEST", "MISSION_REQUEST_INT"]
 
 
 def _mission(n: int = 3) -> list[tuple]:
@@ -37,9 +40,9 @@ def test_float_mission_item_accepted_and_mission_request_answered(sim):
     _, gcs = sim()
     items = _mission(2)
     gcs.mav.mission_count_send(1, 1, 2, 0)
-    req = gcs.recv("MISSION_REQUEST_INT")
-    assert req.seq == 0
-    # Answer with the deprecated float MISSION_ITEM: the vehicle must accept it and switch to MISSION_REQUEST.
+    req = gcs.recv(REQUESTS)
+    assert req.get_type() == "MISSION_REQUEST" and req.seq == 0  # nothing INT seen on this link yet
+    # Answer with the deprecated float MISSION_ITEM: the vehicle must accept it and stay with MISSION_REQUEST.
     _, cmd, p1, p2, p3, p4, lat, lon, alt = items[0]
     gcs.mav.mission_item_send(1, 1, 0, 3, cmd, 1, 1, p1, p2, p3, p4, lat, lon, alt, 0)
     req = gcs.recv(["MISSION_REQUEST", "MISSION_REQUEST_INT"])
@@ -58,7 +61,7 @@ def test_request_retransmitted_on_timeout_then_gives_up(sim):
     t0 = time.monotonic()
     seen = []
     while True:
-        m = gcs.recv(["MISSION_REQUEST_INT", "MISSION_ACK"], 3.0)
+        m = gcs.recv([*REQUESTS, "MISSION_ACK"], 3.0)
         assert m is not None
         if m.get_type() == "MISSION_ACK":
             break
@@ -75,7 +78,7 @@ def test_lost_item_rerequested_and_upload_completes(sim):
     gcs.mav.mission_count_send(1, 1, 3, 0)
     answered_once = False
     while True:
-        m = gcs.recv(["MISSION_REQUEST_INT", "MISSION_ACK"], 3.0)
+        m = gcs.recv([*REQUESTS, "MISSION_ACK"], 3.0)
         if m.get_type() == "MISSION_ACK":
             break
         if m.seq == 1 and not answered_once:
@@ -92,9 +95,9 @@ def test_lost_item_rerequested_and_upload_completes(sim):
 def test_wrong_sequence_is_ignored_and_expected_rerequested(sim):
     _, gcs = sim()
     gcs.mav.mission_count_send(1, 1, 2, 0)
-    assert gcs.recv("MISSION_REQUEST_INT").seq == 0
+    assert gcs.recv(REQUESTS).seq == 0
     gcs.mav.mission_item_int_send(1, 1, 1, REL, WP, 0, 1, 0, 0, 0, 0, 1, 1, 10, 0)
-    again = gcs.recv(["MISSION_REQUEST_INT", "MISSION_ACK"])
+    again = gcs.recv([*REQUESTS, "MISSION_ACK"])
     assert again.get_type() == "MISSION_REQUEST_INT" and again.seq == 0
 
 
@@ -179,10 +182,15 @@ def test_mission_set_current_and_mission_current(sim):
 
 
 def test_ardupilot_home_at_seq0_and_nan_rejected(sim):
-    _, gcs = sim(autopilot="ardupilot")
-    got = download(gcs)
+    _, gcs = sim(autopilot="ardupilot", speedup=20)
+    # The real ArduCopter has no home slot (a download gives count 0) until its EKF sets the
+    # origin, ~20 s sim after boot; then seq 0 is home as it has it: 12.1 m for a 12.0 m home
+    # (FACTS.md section 1b, probes home_slot_boot / home_slot_upload).
+    deadline = time.monotonic() + 5.0
+    while not (got := download(gcs)) and time.monotonic() < deadline:
+        time.sleep(0.1)
     assert len(got) == 1 and got[0].frame == mav.MAV_FRAME_GLOBAL
-    assert got[0].x == round(HOME[0] * 1e7) and abs(got[0].z - HOME[2]) < 1e-3
+    assert got[0].x == round(HOME[0] * 1e7) and abs(got[0].z - HOME[2]) < 0.15
     dummy = (REL, WP, 0, 0, 0, 0, 0.0, 0.0, 0.0)
     items = [dummy, *_mission(3)]  # TAKEOFF with NaN param4 is allowed
     assert upload(gcs, items).type == mav.MAV_MISSION_ACCEPTED
@@ -196,7 +204,9 @@ def test_ardupilot_home_at_seq0_and_nan_rejected(sim):
 def test_ardupilot_streams_only_when_requested(sim):
     _, gcs = sim(autopilot="ardupilot")
     kinds = {m.get_type() for m in gcs.drain(1.2)}
-    assert kinds <= {"HEARTBEAT", "HOME_POSITION"}, kinds
+    # Unasked, the real ArduCopter sends HEARTBEAT, TIMESYNC (0.1 Hz sim), its boot STATUSTEXTs
+    # and HOME_POSITION when home changes; no telemetry stream (FACTS.md section 3a).
+    assert kinds <= {"HEARTBEAT", "HOME_POSITION", "TIMESYNC", "STATUSTEXT"}, kinds
     ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 100_000)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     gcs.mav.request_data_stream_send(1, 1, mav.MAV_DATA_STREAM_EXTENDED_STATUS, 4, 1)
@@ -239,7 +249,8 @@ def test_params_read_set_and_list(sim):
     gcs.mav.param_request_read_send(1, 1, b"SYS_AUTOSTART", -1)
     v = gcs.recv("PARAM_VALUE")
     assert v.param_type == mav.MAV_PARAM_TYPE_INT32
-    assert struct.unpack("<i", struct.pack("<f", v.param_value))[0] == 4001  # PX4 bytewise encoding
+    # PX4 bytewise encoding; 10040 is the SIH quadrotor airframe the real PX4 SITL boots
+    assert struct.unpack("<i", struct.pack("<f", v.param_value))[0] == 10040
     gcs.mav.param_request_list_send(1, 1)
     names = {m.param_id for m in gcs.drain(1.0) if m.get_type() == "PARAM_VALUE"}
     assert {"MIS_TAKEOFF_ALT", "MPC_XY_CRUISE", "NAV_ACC_RAD"} <= names
@@ -253,4 +264,5 @@ def test_heartbeat_px4_encoding(sim):
     assert hb.custom_mode == (4 << 16) | (3 << 24)  # AUTO / LOITER (Hold)
     assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 3, 0).result == mav.MAV_RESULT_ACCEPTED
     assert gcs.recv("HEARTBEAT", cond=lambda m: m.custom_mode == 3 << 16) is not None
-    assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4, 4).result == mav.MAV_RESULT_FAILED  # no mission
+    # The real PX4 accepts AUTO.MISSION with an empty mission (FACTS.md section 5)
+    assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4, 4).result == mav.MAV_RESULT_ACCEPTED

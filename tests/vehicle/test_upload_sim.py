@@ -111,11 +111,16 @@ def test_flight_ardupilot_guided_first_and_prearm_wait(tmp_path):
     route, summary = planned("fig5_nine")
     v, url = sim(route, autopilot="ardupilot", prearm_s=120)  # 6 s wall at 20x
     v.autopilot.set_mode(Mode.BRAKE)
+    j = job(route, summary, url, tmp_path, start=True, speedup=20)
     with v:
-        res = run(job(route, summary, url, tmp_path, start=True, speedup=20))
+        res = run(j)
     rep = assert_clean_flight(res, tmp_path)
     assert "mode GUIDED" in v.autopilot.events
-    assert any("PreArm" in t for t in rep["statustext"])  # the reason was seen while retrying
+    # The wait was the vehicle's own: the tool said what it waited for (the position estimate
+    # ArduCopter's EKF gives only once it uses GPS, FACTS.md section 5), or, had it tried to arm
+    # earlier, ArduCopter 4.7's refusal "Arm: Need Position Estimate" was the reason shown.
+    waited = [line for line in j.lines if "waiting for" in line or "Arm: " in line]  # type: ignore[attr-defined]
+    assert any("position" in line.lower() for line in waited), j.lines  # type: ignore[attr-defined]
     assert rep["mission_progress_max"][0] >= rep["mission_progress_max"][1] - 1  # MISSION_CURRENT arrived
     assert v.missions.items(0)[0].command == 16  # seq 0 home slot
     assert any(r[0] == 42 for r in v.telemetry.interval_requests)  # MISSION_CURRENT requested

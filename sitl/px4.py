@@ -357,6 +357,14 @@ def _land_speed(p: Mapping[str, float]) -> object:
     return speed
 
 
+class _UntilInside(Fly):
+    """Fly, done as soon as the vehicle is within `radius` of the end (the path keeps braking
+    until the next manoeuvre replaces it)."""
+
+    def step(self, ap: Autopilot, dt: float) -> bool:
+        return super().step(ap, dt) or self.entered is not None
+
+
 class Px4Autopilot(Autopilot):
     """PX4's navigator and commander as seen from the ground station."""
 
@@ -535,11 +543,6 @@ class Px4Autopilot(Autopilot):
             self.info("Mission finished, loitering")
             self.do([self.brake(), Forever()])
 
-    def start_nav(self, it: MissionItem) -> None:
-        if it.command == NAV_LAND:
-            self.mission_land = True
-        super().start_nav(it)
-
     def waypoint_tasks(self, it: MissionItem) -> list[Task]:
         """A fly-through waypoint inside the acceptance radius of the previous one counts as
         reached at once (PX4 switches waypoints on entering the radius)."""
@@ -558,6 +561,34 @@ class Px4Autopilot(Autopilot):
 
     def stop_tasks(self, fly: Fly, hold: float) -> list[Task]:
         return [HoldFrom(fly, hold + self.fl.stop_dwell_s)]
+
+    def _lands_here(self, it: MissionItem) -> bool:
+        """A waypoint without a hold whose next nav item is a LAND within its acceptance radius."""
+        nxt = self.next_nav(it.seq)
+        if it.command != NAV_WAYPOINT or self.hold_time(it) > 0 or nxt is None or nxt.command != NAV_LAND:
+            return False
+        a, b = self.item_target(it), self.item_target(nxt)
+        return math.hypot(a[0] - b[0], a[1] - b[1]) <= self.acceptance(it)
+
+    def start_nav(self, it: MissionItem) -> None:
+        """The real PX4 (fidelity flights, LAND end) reports such a waypoint reached as it enters
+        the acceptance radius and starts the LAND descent at once, while it still brakes over the
+        last metre or two; it does not come to rest and settle first."""
+        if it.command == NAV_LAND:
+            self.mission_land = True
+            target = self.item_target(it)
+            s = self.model.state
+            if math.hypot(target[0] - s.e, target[1] - s.n) <= self.acceptance(it) + 0.5:
+                fly = Fly(lambda ap: ap.path_to((target[0], target[1], ap.model.state.u)))
+                self.do([fly, *self.land_tasks(), Call(lambda: self.nav_done(it))])
+                return
+        if it.command == NAV_WAYPOINT and not self.model.state.on_ground and self._lands_here(it):
+            target = self.item_target(it)
+            fly = _UntilInside(lambda ap: ap.path_to(target, 0.0), self.acceptance(it))
+            self.run.leg_from = (target[0], target[1])
+            self.do([fly, Call(lambda: self.nav_done(it))])
+            return
+        super().start_nav(it)
 
     def acceptance(self, it: MissionItem) -> float:
         if it.command == NAV_WAYPOINT and math.isfinite(it.param2) and it.param2 > 0:

@@ -300,6 +300,9 @@ async def _arm_and_start(v: Vehicle, w: _Watch, opts: FlyOptions, display: Displ
                 why = MAV_RESULT_NAMES.get(res, "no ACK")
                 raise VehicleError(f"vehicle refused to start the mission: {why} {reason}".strip())
         display.event("mission started")
+        # The armed state comes with the next HEARTBEAT, after the ACK: without this wait a
+        # vehicle that is armed but not yet seen so counted as "disarmed before taking off".
+        await _wait(lambda: w.armed or w.in_air_seen, 5)
         took_off = await _wait(lambda: w.in_air_seen or not w.armed, 30)
         if took_off and w.in_air_seen:
             return

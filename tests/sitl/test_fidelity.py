@@ -73,6 +73,11 @@ KNOWN: dict[str, dict[str, Any]] = {
         # its log); compared sorted.
         "same_moment": {"Landing detected", "Mission finished, landed"},
         "sensor_bits_vary": 0,
+        # The real PX4's short flights vary from run to run far more than the bundled one's: the
+        # same LAND mission took 24.3, 28.2, 29.4 and 30.3 s sim (arm to disarm; the bundled one
+        # 30.5), mostly in the takeoff (arming to the takeoff item reached 7.9-10.0 s; SIH
+        # altitude noise of +-1.5 m) and the land detector. Within 25 % of the real one's run.
+        "flight_tolerance": 0.25,
     },
     "ardupilot": {
         "capped_streams": set(),
@@ -85,6 +90,7 @@ KNOWN: dict[str, dict[str, Any]] = {
         # (0x5361fc2f) and not in others (0x5261fc2f), both disarmed at the same moment after
         # boot; the bundled one reports neither as enabled. Compared without them.
         "sensor_bits_vary": mav.MAV_SYS_STATUS_GEOFENCE | mav.MAV_SYS_STATUS_LOGGING,
+        "flight_tolerance": 0.15,
     },
 }  # fmt: skip
 
@@ -607,7 +613,8 @@ def _compare_flight(kind: str, real_f: dict[str, Any], sim_f: dict[str, Any]) ->
     after = KNOWN[kind]["after_landing_modes"]
     assert real_f["modes"][-1][0] in after and sim_f["modes"][-1][0] in after
     # A one-minute flight: mostly takeoff and landing, the parts with the largest constants.
-    assert abs(sim_f["flight_s"] - real_f["flight_s"]) <= 0.15 * real_f["flight_s"], (
+    tolerance = KNOWN[kind]["flight_tolerance"]
+    assert abs(sim_f["flight_s"] - real_f["flight_s"]) <= tolerance * real_f["flight_s"], (
         real_f["flight_s"],
         sim_f["flight_s"],
     )
@@ -615,7 +622,8 @@ def _compare_flight(kind: str, real_f: dict[str, Any], sim_f: dict[str, Any]) ->
 
 def test_flight_rtl_end(pair: tuple[Side, Side]) -> None:
     """The arming path, the modes, MISSION_CURRENT, MISSION_ITEM_REACHED, the landed states and
-    STATUSTEXT from arming to the disarm after an RTL item; the flight time within 15 %."""
+    STATUSTEXT from arming to the disarm after an RTL item; the flight time within 15 % (PX4: 25 %,
+    see KNOWN)."""
     kind = pair[0].kind
     real_f, sim_f = on_both(pair, lambda side: _fly(side, short_mission(kind, "rtl")))
     _compare_flight(kind, real_f, sim_f)

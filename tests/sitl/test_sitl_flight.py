@@ -78,16 +78,19 @@ def test_px4_mission_hold_speed_do_items_then_loiter(sim):
     t_start = v.autopilot.t
     _arm_and_start(v, gcs)
     # The real PX4 re-sends the last reached seq at ~1 Hz sim and never reports the TAKEOFF item
-    # (FACTS.md section 6): the first time each seq is reported.
+    # (FACTS.md section 6): it publishes one reached seq per cycle, so a DO item done in the same
+    # instant as the nav item before it hides that one (TAKEOFF 0 -> DO 1, WP 2 -> DO 3).
+    # The first time each seq is reported:
     reached: dict[int, float] = {}
     while 4 not in reached:
         m = gcs.recv("MISSION_ITEM_REACHED", 10.0)
         assert m is not None, v.log_lines[-10:]
         reached.setdefault(m.seq, v.autopilot.t - t_start)
-    assert list(reached) == [1, 2, 3, 4], reached
-    # 100 m at 10 m/s (DO_CHANGE_SPEED) plus 4 s hold; at PX4's default 5 m/s it would be >20 s.
-    leg = reached[2] - reached[1]
-    assert 14.0 < leg < 19.0, leg
+    assert list(reached) == [1, 3, 4], reached
+    # 100 m at 10 m/s (DO_CHANGE_SPEED; 16.9 s with SIH's velocity-loop lag and the S-curve
+    # ramps) plus the 4 s hold and PX4's 0.8 s stop dwell; at its default 5 m/s: 24.8 + 4.8 s.
+    leg = reached[3] - reached[1]
+    assert 19.0 < leg < 25.0, leg
     cur = gcs.recv("MISSION_CURRENT", 3.0, cond=lambda m: m.mission_state == mav.MISSION_STATE_COMPLETE)
     assert cur.seq == 4 and cur.total == 5
     time.sleep(0.3)

@@ -243,17 +243,17 @@ def test_rate_requests(pair: tuple[Side, Side]) -> None:
 def test_interval_default_and_off(pair: tuple[Side, Side]) -> None:
     """Interval 0 (PX4: back to its default rate; ArduCopter: off, its default) and -1 (off)."""
 
-    def ask(side: Side) -> tuple[int, bool]:
+    def ask(side: Side) -> tuple[float, bool]:
         c = side.client
         c.set_interval(74, 0)  # VFR_HUD: default
         c.set_interval(147, -1)  # BATTERY_STATUS: off
         rates = c.rates(8.0)[0]
         c.set_interval(74, 2.0)
         c.set_interval(147, 2.0)
-        return round(rates.get("VFR_HUD", 0.0)), rates.get("BATTERY_STATUS", 0.0) > 0
+        return rates.get("VFR_HUD", 0.0), rates.get("BATTERY_STATUS", 0.0) > 0
 
-    got = on_both(pair, ask)
-    assert got[1] == got[0]
+    (r_hud, r_bat), (s_hud, s_bat) = on_both(pair, ask)
+    assert s_bat == r_bat and _close(s_hud, r_hud), ((r_hud, r_bat), (s_hud, s_bat))
 
 
 def test_request_data_stream_all(pair: tuple[Side, Side]) -> None:
@@ -579,7 +579,7 @@ def _canonical(texts: list[str], same_moment: set[str]) -> list[str]:
     out: list[str] = []
     run: list[str] = []
     for t in [*texts, None]:
-        if t is not None and t in same_moment:
+        if t is not None and t.rstrip("\t") in same_moment:  # PX4's texts end with a tab
             run.append(t)
             continue
         out += sorted(run)

@@ -255,12 +255,14 @@ class Client:
     def sim_wait(self, seconds: float, wall_timeout: float = 60.0) -> None:
         """Let `seconds` of the vehicle's own time pass: by its clock (time_boot_ms) while it
         streams one, else by its heartbeats (1 Hz of sim time on both autopilots)."""
-        i, t0, fresh = self.mark(), self.sim, self.clock_fresh()
+        i, t0 = self.mark(), self.sim
         deadline = time.monotonic() + wall_timeout
         while time.monotonic() < deadline:
-            if fresh and self.sim - t0 >= seconds:
+            # Asked each time: a clock that stops (its streams were just turned off, e.g. by
+            # REQUEST_DATA_STREAM ALL stop) hands over to the heartbeats instead of timing out.
+            if self.clock_fresh() and self.sim - t0 >= seconds:
                 return
-            if not fresh and len(self.since(i, "HEARTBEAT")) >= seconds + 1:
+            if not self.clock_fresh() and len(self.since(i, "HEARTBEAT")) >= seconds + 1:
                 return
             time.sleep(0.02)
 

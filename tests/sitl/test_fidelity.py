@@ -78,6 +78,7 @@ KNOWN: dict[str, dict[str, Any]] = {
         # 30.5), mostly in the takeoff (arming to the takeoff item reached 7.9-10.0 s; SIH
         # altitude noise of +-1.5 m) and the land detector. Within 25 % of the real one's run.
         "flight_tolerance": 0.25,
+        "gps_limited": {},
     },
     "ardupilot": {
         "capped_streams": set(),
@@ -91,6 +92,11 @@ KNOWN: dict[str, dict[str, Any]] = {
         # boot; the bundled one reports neither as enabled. Compared without them.
         "sensor_bits_vary": mav.MAV_SYS_STATUS_GEOFENCE | mav.MAV_SYS_STATUS_LOGGING,
         "flight_tolerance": 0.15,
+        # GPS_RAW_INT carries only new GPS data (AP_GPS::send_mavlink_gps_raw skips a send when
+        # the fix has not changed), and the SITL's simulated serial GPS delivers fewer fixes per
+        # sim second when this 2-core machine is loaded at speed-up 10: 2.0 Hz in some runs, 1.0
+        # Hz in others for a 2 Hz request. The bundled one sends it at the rate asked.
+        "gps_limited": {"GPS_RAW_INT": (0.8, 2.4)},
     },
 }  # fmt: skip
 
@@ -233,9 +239,14 @@ def test_rate_requests(pair: tuple[Side, Side]) -> None:
 
     (r_acks, r_rates, r_iv), (s_acks, s_rates, s_iv) = on_both(pair, ask)
     assert s_acks == r_acks
+    limited = KNOWN[pair[0].kind]["gps_limited"]
     for name in TOOL_STREAMS.values():
         if name != "STATUSTEXT":
             real_hz, sim_hz = r_rates.get(name, 0.0), s_rates.get(name, 0.0)
+            if name in limited:
+                lo, hi = limited[name]
+                assert lo <= real_hz <= hi and _close(sim_hz, 2.0), (name, real_hz, sim_hz)
+                continue
             assert _close(sim_hz, real_hz), (name, real_hz, sim_hz, r_rates, s_rates)
     assert s_iv == r_iv
 
@@ -532,6 +543,7 @@ def _fly(side: Side, items: list[Item], wall_s: float = 120.0) -> dict[str, Any]
     until(lambda: any(t.startswith("Disarm") for t in c.texts(i)), 5.0)  # PX4 queues texts
     c.settle()
     modes: list[tuple[str, bool, int]] = []
+    mode_t: list[float] = []  # the sim time each entry of `modes` was first seen
     mcs: list[tuple[tuple[int, int, int], float]] = []
     reached: list[int] = []
     landed_states: list[int] = []
@@ -543,6 +555,7 @@ def _fly(side: Side, items: list[Item], wall_s: float = 120.0) -> dict[str, Any]
             key = (_mode_name(kind, m.custom_mode), bool(m.base_mode & 128), m.system_status)
             if not modes or modes[-1] != key:
                 modes.append(key)
+                mode_t.append(sim_t)
         elif t == "MISSION_CURRENT":
             mc = (m.seq, m.mission_state, m.mission_mode)
             # from the start of the mission on: what comes before depends on command timing
@@ -559,6 +572,7 @@ def _fly(side: Side, items: list[Item], wall_s: float = 120.0) -> dict[str, Any]
     return {
         "acks": (arm.result if arm else None, start.result if start else None),
         "modes": modes,
+        "mode_t": mode_t,
         "mission_current": steady,
         "reached": sorted(set(reached), key=reached.index),
         "landed_states": landed_states,
@@ -589,10 +603,16 @@ def _canonical(texts: list[str], same_moment: set[str]) -> list[str]:
     return out
 
 
-def _phases(modes: list[tuple[str, bool, int]]) -> list[tuple[str, bool, int]]:
-    """Each (mode, armed, system_status) in the order it first appears, the final one left out:
-    a state shorter than a heartbeat (armed on the ground after landing) is seen or not by chance."""
-    return [m for k, m in enumerate(modes[:-1]) if m not in modes[:k]]
+def _phases(modes: list[tuple[str, bool, int]], times: list[float]) -> list[tuple[str, bool, int]]:
+    """Each (mode, armed, system_status) in the order it first appears, the final one left out,
+    and so is every state seen for less than 1.5 s of sim time: a state shorter than a heartbeat
+    (1 Hz sim on both) is seen or not by chance (ArduCopter: GUIDED before the arm + start chain,
+    armed on the ground between its landing and its disarm, 0.7-1.2 s on the real one)."""
+    out: list[tuple[str, bool, int]] = []
+    for k, m in enumerate(modes[:-1]):
+        if times[k + 1] - times[k] >= 1.5 and m not in out:
+            out.append(m)
+    return out
 
 
 def _compare_flight(kind: str, real_f: dict[str, Any], sim_f: dict[str, Any]) -> None:
@@ -609,7 +629,9 @@ def _compare_flight(kind: str, real_f: dict[str, Any], sim_f: dict[str, Any]) ->
         assert _subsequence(real_t, logged), texts
     else:
         assert sim_t == real_t, texts
-    assert _phases(sim_f["modes"]) == _phases(real_f["modes"]), (sim_f["modes"], real_f["modes"])
+    sim_phases, real_phases = (_phases(f["modes"], f["mode_t"]) for f in (sim_f, real_f))
+    assert sim_phases == real_phases, (sim_f["modes"], sim_f["mode_t"], real_f["modes"], real_f["mode_t"])
+    assert real_phases, real_f["modes"]  # at least the flight itself (armed, ACTIVE)
     after = KNOWN[kind]["after_landing_modes"]
     assert real_f["modes"][-1][0] in after and sim_f["modes"][-1][0] in after
     # A one-minute flight: mostly takeoff and landing, the parts with the largest constants.

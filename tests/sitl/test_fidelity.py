@@ -78,7 +78,7 @@ KNOWN: dict[str, dict[str, Any]] = {
         # 30.5), mostly in the takeoff (arming to the takeoff item reached 7.9-10.0 s; SIH
         # altitude noise of +-1.5 m) and the land detector. Within 25 % of the real one's run.
         "flight_tolerance": 0.25,
-        "gps_limited": {},
+        "may_halve": False,
     },
     "ardupilot": {
         "capped_streams": set(),
@@ -92,11 +92,13 @@ KNOWN: dict[str, dict[str, Any]] = {
         # boot; the bundled one reports neither as enabled. Compared without them.
         "sensor_bits_vary": mav.MAV_SYS_STATUS_GEOFENCE | mav.MAV_SYS_STATUS_LOGGING,
         "flight_tolerance": 0.15,
-        # GPS_RAW_INT carries only new GPS data (AP_GPS::send_mavlink_gps_raw skips a send when
-        # the fix has not changed), and the SITL's simulated serial GPS delivers fewer fixes per
-        # sim second when this 2-core machine is loaded at speed-up 10: 2.0 Hz in some runs, 1.0
-        # Hz in others for a 2 Hz request. The bundled one sends it at the rate asked.
-        "gps_limited": {"GPS_RAW_INT": (0.8, 2.4)},
+        # With both vehicles and their clients busy on this 2-core machine, the real one sent one
+        # of the requested streams at exactly half the rate in some runs (GPS_RAW_INT in one,
+        # GLOBAL_POSITION_INT in another; all at 2.06 Hz in a quiet probe), most likely because
+        # ArduPilot skips a message when its port's tx space is short (HAVE_PAYLOAD_SPACE) and
+        # sends it at the next interval. The bundled one never runs short. Real: the asked rate
+        # or half of it.
+        "may_halve": True,
     },
 }  # fmt: skip
 
@@ -239,14 +241,12 @@ def test_rate_requests(pair: tuple[Side, Side]) -> None:
 
     (r_acks, r_rates, r_iv), (s_acks, s_rates, s_iv) = on_both(pair, ask)
     assert s_acks == r_acks
-    limited = KNOWN[pair[0].kind]["gps_limited"]
+    may_halve = KNOWN[pair[0].kind]["may_halve"]
     for name in TOOL_STREAMS.values():
         if name != "STATUSTEXT":
             real_hz, sim_hz = r_rates.get(name, 0.0), s_rates.get(name, 0.0)
-            if name in limited:
-                lo, hi = limited[name]
-                assert lo <= real_hz <= hi and _close(sim_hz, 2.0), (name, real_hz, sim_hz)
-                continue
+            if may_halve and real_hz > 0 and _close(2 * real_hz, sim_hz) and _close(sim_hz, 2.0):
+                continue  # the real one short of tx space (KNOWN)
             assert _close(sim_hz, real_hz), (name, real_hz, sim_hz, r_rates, s_rates)
     assert s_iv == r_iv
 

@@ -26,6 +26,8 @@ def check_options(opts: dict[str, Any]) -> None:
 
     if "seed" in opts:
         checks.planning(opts)
+    if "endurance_s" in opts:
+        checks.sorties(opts)
     MissionParams().overridden(**mission_values(opts))
 
 
@@ -126,4 +128,20 @@ def mission_from_args(args: dict[str, Any], autopilot: str):
         args["gimbal_pitch_deg"],
         args["fence"],
         autopilot,
+    )
+
+
+def sorties_from_args(planned, mopts, autopilot: str, opts: dict[str, Any]):
+    """The sortie missions when --endurance-s is given (else None): one mission when it all fits."""
+    if opts.get("endurance_s") is None:
+        return None
+    from gcs_planner.mission.sorties import plan_sortie_missions
+
+    return plan_sortie_missions(
+        planned,
+        mopts,
+        autopilot,  # type: ignore[arg-type]
+        opts["endurance_s"],
+        opts["reserve_pct"],
+        opts["path_planner"],
     )

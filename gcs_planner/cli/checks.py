@@ -98,3 +98,17 @@ def pareto_sweep(r_max_m: float | None, r_steps: int, weights: str, workers: int
         if not (math.isfinite(w) and 0 <= w <= 1e6):
             raise OptionError(f"--weights: each weight must be a finite number in [0, 1e6], got {w:g}")
     return parsed
+
+
+MAX_ENDURANCE_S = 86_400.0
+
+
+def sorties(opts: dict[str, Any]) -> None:
+    """--endurance-s (positive, at most a day) and --reserve-pct (in [0, 100))."""
+    number("--reserve-pct", opts["reserve_pct"], 0.0, 100.0)
+    if opts["reserve_pct"] >= 100.0:
+        raise OptionError(
+            f"--reserve-pct: {opts['reserve_pct']:g} is outside [0, 100): nothing would be left to fly"
+        )
+    if opts["endurance_s"] is not None:
+        number("--endurance-s", opts["endurance_s"], 0.0, MAX_ENDURANCE_S, low_open=True)

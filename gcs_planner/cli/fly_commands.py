@@ -11,7 +11,7 @@ import typer
 
 from gcs_planner.cli.app import SITL_TARGETS, app, reports_errors
 from gcs_planner.cli.args import check_options, echo_warnings, mission_from_args, plan_from_args
-from gcs_planner.cli.options import FIELD_VALUES, MISSION_BUILD, PLANNING, with_options
+from gcs_planner.cli.options import FIELD_VALUES, MISSION_BUILD, PLANNING, SORTIES, with_options
 from gcs_planner.errors import OptionError
 
 SourceArg = Annotated[
@@ -98,7 +98,7 @@ def _record_prefix(sitl: str | None) -> str:
 
 @app.command()
 @reports_errors
-@with_options(PLANNING, MISSION_BUILD, FIELD_VALUES)
+@with_options(PLANNING, MISSION_BUILD, SORTIES, FIELD_VALUES)
 def upload(
     source: SourceArg,
     connect: ConnectOpt = None,

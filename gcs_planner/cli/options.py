@@ -80,6 +80,16 @@ CameraOpt = Annotated[str, typer.Option("--camera", help="At each checkpoint: no
 GimbalOpt = Annotated[
     float | None, typer.Option("--gimbal-pitch-deg", help="Gimbal pitch after takeoff, deg.")
 ]
+EnduranceOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--endurance-s",
+        help="Flight time one battery allows, s: a longer mission is split into sorties that each fit.",
+    ),
+]
+ReserveOpt = Annotated[
+    float, typer.Option("--reserve-pct", help="Share of --endurance-s kept in reserve, % (0 to <100).")
+]
 FenceOpt = Annotated[bool, typer.Option("--fence/--no-fence", help="Boundary and obstacles as geofence.")]
 
 
@@ -108,6 +118,7 @@ MISSION_BUILD = (
     _opt("gimbal_pitch_deg", GimbalOpt, None),
     _opt("fence", FenceOpt, True),
 )
+SORTIES = (_opt("endurance_s", EnduranceOpt, None), _opt("reserve_pct", ReserveOpt, 20.0))
 FLIGHT_VALUES = (_opt("altitude_m", AltOpt, None), _opt("speed_m_s", SpeedOpt, None))
 GRID_VALUES = (
     _opt("cell_m", CellOpt, None),

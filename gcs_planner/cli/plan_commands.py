@@ -16,6 +16,7 @@ from gcs_planner.cli.args import (
     mission_from_args,
     plan_from_args,
     plan_options,
+    sorties_from_args,
 )
 from gcs_planner.cli.options import (
     AUTOPILOT,
@@ -27,6 +28,7 @@ from gcs_planner.cli.options import (
     PLANNING,
     ROUTE_GA,
     SEARCH,
+    SORTIES,
     STRICT,
     FieldArg,
     mission_values,
@@ -57,7 +59,7 @@ def _echo_plan(field: Path, planned: Any, items: int, end: str = "auto") -> None
 
 @app.command()
 @reports_errors
-@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, FIELD_VALUES)
+@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, SORTIES, FIELD_VALUES)
 def plan(
     field: FieldArg,
     output: Annotated[
@@ -65,7 +67,8 @@ def plan(
         typer.Option(
             "-o",
             "--output",
-            help="Directory for route.geojson, summary.json, route.png, mission.plan, map.html.",
+            help="Directory for route.geojson, summary.json, route.png, mission.plan (mission-<k>.plan "
+            "per sortie), map.html.",
         ),
     ] = Path("out"),
     **opts: Any,
@@ -75,11 +78,11 @@ def plan(
 
     from gcs_planner.mission import build_mission, write_plan
     from gcs_planner.mission.files import check_set, write_set
-    from gcs_planner.mission.route_geojson import write_route_geojson
+    from gcs_planner.mission.route_geojson import write_route_geojson, write_sorties_geojson
     from gcs_planner.report.map_html import render_map_html
-    from gcs_planner.report.map_layers import plan_map
+    from gcs_planner.report.map_layers import plan_map, sorties_map
     from gcs_planner.report.plots import route_png
-    from gcs_planner.report.summary_json import flight_time_entry, plan_summary
+    from gcs_planner.report.summary_json import flight_time_entry, plan_summary, sorties_entry
 
     autopilot = opts["autopilot"]
     mopts = mission_from_args(opts, autopilot)
@@ -89,6 +92,7 @@ def plan(
     echo_warnings(planned.warnings)
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
+    sm = sorties_from_args(planned, mopts, autopilot, opts)
     summary = plan_summary(
         planned.plan,
         planned.safety,
@@ -98,21 +102,66 @@ def plan(
     )
     summary["flight_time"] = flight_time_entry(mission)
     summary["fence_omitted"] = list(mission.fence_omitted)
+    if sm is not None:
+        summary.update(sorties_entry(sm))
+    split = sm is not None and sm.split is not None
     outputs: dict[str, str | bytes] = {
-        "route.geojson": write_route_geojson(planned.route, choice=planned.choice),
+        "route.geojson": write_sorties_geojson(sm.routes, choice=planned.choice)
+        if split
+        else write_route_geojson(planned.route, choice=planned.choice),
         "summary.json": json.dumps(summary, indent=2, allow_nan=False) + "\n",
-        "mission.plan": write_plan(mission),
-        "route.png": route_png(planned.plan),
-        "map.html": render_map_html(plan_map(planned, mission, f"{field.stem}: plan")),
     }
+    if split:
+        outputs.update({f"mission-{k}.plan": write_plan(m) for k, m in enumerate(sm.missions, 1)})
+        outputs["route.png"] = route_png(planned.plan, sorties=sm.split.plans)
+        page = sorties_map(planned, sm.routes, sm.missions[0], f"{field.stem}: {len(sm.missions)} sorties")
+    else:
+        outputs["mission.plan"] = write_plan(mission)
+        outputs["route.png"] = route_png(planned.plan)
+        page = plan_map(planned, mission, f"{field.stem}: plan")
+    outputs["map.html"] = render_map_html(page)
+    check_set(output, tuple(outputs))
     write_set(output, outputs)
+    stale = drop_stale_missions(output, tuple(outputs))
     _echo_plan(field, planned, len(mission.items), opts["end"])
-    typer.echo(f"wrote {output}/route.geojson, summary.json, route.png, mission.plan, map.html")
+    if sm is not None:
+        _echo_sorties(sm)
+    if stale:
+        typer.echo(f"removed the previous plan's {', '.join(stale)}")
+    typer.echo(f"wrote {output}/{', '.join(outputs)}")
+
+
+def _echo_sorties(sm: Any) -> None:
+    if sm.split is None:
+        typer.echo(
+            f"the mission fits one battery: {sm.whole_s:.0f} s of {sm.budget_s:.0f} s usable "
+            f"(--endurance-s {sm.endurance_s:g} less {sm.reserve_pct:g} % reserve)"
+        )
+        return
+    times = ", ".join(f"{t:.0f}" for t in sm.times_s)
+    typer.echo(
+        f"{len(sm.missions)} sorties of at most {sm.budget_s:.0f} s (--endurance-s {sm.endurance_s:g} less "
+        f"{sm.reserve_pct:g} % reserve): {times} s, {sum(sm.times_s):.0f} s in all "
+        f"(one mission: {sm.whole_s:.0f} s)"
+    )
+
+
+def drop_stale_missions(output: Path, written: tuple[str, ...]) -> list[str]:
+    """Remove mission.plan / mission-<k>.plan files a previous plan left that this one did not
+    write: a sortie file of an older split must not be flown with the new ones."""
+    import re
+
+    stale = []
+    for p in sorted(output.glob("mission*.plan")):
+        if re.fullmatch(r"mission(-\d+)?\.plan", p.name) and p.name not in written and p.is_file():
+            p.unlink()
+            stale.append(p.name)
+    return stale
 
 
 @app.command()
 @reports_errors
-@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, FIELD_VALUES)
+@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, SORTIES, FIELD_VALUES)
 def export(
     field: FieldArg,
     output: Annotated[
@@ -120,10 +169,11 @@ def export(
     ],
     **opts: Any,
 ) -> None:
-    """Dry run: plan the field and write the mission in the format the extension names."""
+    """Dry run: plan the field and write the mission in the format the extension names
+    (with sorties: X-<k>.plan per sortie for -o X.plan)."""
     from gcs_planner.errors import OptionError
     from gcs_planner.mission import build_mission
-    from gcs_planner.mission.export import EXPORT_FORMATS, export_mission
+    from gcs_planner.mission.export import EXPORT_FORMATS, export_mission, export_sorties
     from gcs_planner.mission.files import check_directory, check_target
 
     if output.suffix.lower() not in EXPORT_FORMATS:
@@ -142,9 +192,15 @@ def export(
     echo_warnings(planned.warnings)
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
-    export_mission(planned.route, output, mopts, autopilot)
+    sm = sorties_from_args(planned, mopts, autopilot, opts)
+    if sm is not None and sm.split is not None:
+        written = export_sorties(sm.routes, output, mopts, autopilot)
+    else:
+        written = [export_mission(planned.route, output, mopts, autopilot)]
     _echo_plan(field, planned, len(mission.items), opts["end"])
-    typer.echo(f"wrote {output}")
+    if sm is not None:
+        _echo_sorties(sm)
+    typer.echo(f"wrote {', '.join(str(p) for p in written)}")
 
 
 @app.command()

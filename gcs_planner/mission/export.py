@@ -7,17 +7,17 @@ to disk, then renamed over the target, so an error never leaves a half-written m
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from gcs_planner.errors import MissionFileError, OptionError
 from gcs_planner.mission.build import build_mission
 from gcs_planner.mission.file_checks import check_mission
-from gcs_planner.mission.files import check_target, write_atomic
+from gcs_planner.mission.files import check_target, write_atomic, write_set
 from gcs_planner.mission.items import Dialect, Mission, MissionOptions
 from gcs_planner.mission.kml import write_route_kml
 from gcs_planner.mission.qgc_plan import read_plan, write_plan
-from gcs_planner.mission.route_geojson import write_route_geojson
+from gcs_planner.mission.route_geojson import write_route_geojson, write_sorties_geojson
 from gcs_planner.mission.waypoints import read_waypoints, write_waypoints
 from gcs_planner.plan.georoute import GeoRoute
 
@@ -48,6 +48,32 @@ def export_mission(route: GeoRoute, path: Path, options: MissionOptions, autopil
     text = writer(route, options, autopilot)  # build fully before touching the disk
     write_atomic(path, text)
     return path
+
+
+def sortie_paths(path: Path, count: int) -> list[Path]:
+    """X.plan -> X-1.plan ... X-<count>.plan (a .geojson holds every sortie in one file)."""
+    path = Path(path)
+    if path.suffix.lower() == ".geojson":
+        return [path]
+    return [path.with_name(f"{path.stem}-{k}{path.suffix}") for k in range(1, count + 1)]
+
+
+def export_sorties(
+    routes: Sequence[GeoRoute], path: Path, options: MissionOptions, autopilot: Dialect
+) -> list[Path]:
+    """One file per sortie beside `path` (`sortie_paths`), written as one set: all or none."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    writer = _WRITERS.get(suffix)
+    if writer is None:
+        raise OptionError(f"cannot export to {suffix or 'a file without extension'!r} ({path.name})")
+    targets = sortie_paths(path, len(routes))
+    if suffix == ".geojson":
+        texts = [write_sorties_geojson(routes)]
+    else:
+        texts = [writer(r, options, autopilot) for r in routes]
+    write_set(path.parent, {p.name: t for p, t in zip(targets, texts, strict=True)})
+    return targets
 
 
 def load_mission_file(path: Path, autopilot: Dialect | None = None) -> Mission:

@@ -2,12 +2,14 @@
 
 One LineString feature (`role = "route"`) with the whole path, then one Point per visit in visiting
 order (`role = "visit"`) carrying what the coverage-aware relocation did to it, then one Point per
-checkpoint no photo can cover (`role = "uncoverable"`, 100 % coverage loss, not flown).
+checkpoint no photo can cover (`role = "uncoverable"`, 100 % coverage loss, not flown). Sorties
+write one route LineString per sortie, each tagged `"sortie": k` like its visits.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from typing import Any
 
 from gcs_planner.plan.georoute import GeoRoute
@@ -62,5 +64,26 @@ def route_geojson(route: GeoRoute, choice: dict[str, Any] | None = None) -> dict
     return {"type": "FeatureCollection", "features": features}
 
 
+def sorties_geojson(routes: Sequence[GeoRoute], choice: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Sorties (or vehicles: `key`) as one collection: a "route" LineString per sortie with
+    `"sortie": k` (from 1), its visits carrying the same `"sortie"`; the uncoverable once."""
+    features: list[dict[str, Any]] = []
+    for k, route in enumerate(routes, 1):
+        part = route_geojson(route, choice)["features"]
+        for f in part:
+            if f["properties"]["role"] in ("route", "visit"):
+                f["properties"]["sortie"] = k
+                features.append(f)
+    if routes:
+        features += [
+            f for f in route_geojson(routes[0])["features"] if f["properties"]["role"] == "uncoverable"
+        ]
+    return {"type": "FeatureCollection", "features": features}
+
+
 def write_route_geojson(route: GeoRoute, choice: dict[str, Any] | None = None) -> str:
     return json.dumps(route_geojson(route, choice), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+
+
+def write_sorties_geojson(routes: Sequence[GeoRoute], choice: dict[str, Any] | None = None) -> str:
+    return json.dumps(sorties_geojson(routes, choice), indent=2, allow_nan=False, ensure_ascii=False) + "\n"

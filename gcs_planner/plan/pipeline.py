@@ -37,6 +37,7 @@ class Planned:
     elapsed_s: float
     uncoverable: tuple[str, ...] = ()  # checkpoints no photo can cover: not flown, reported
     warnings: tuple[str, ...] = ()  # what `validate` would warn about this field, in its words
+    cache: PlanCache | None = None  # the legs and distance fields planned: sorties reuse them
 
 
 def plan_field(
@@ -70,6 +71,7 @@ def plan_field(
         elapsed_s=time.perf_counter() - t0,
         uncoverable=tuple(c.name for c in dropped),
         warnings=fld.warnings + tuple(notes),
+        cache=cache,
     )
 
 

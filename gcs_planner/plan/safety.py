@@ -9,6 +9,7 @@ or its margin. It shares no geometry with the planners, so a planner bug cannot 
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +31,12 @@ class SafetyReport:
     violations: tuple[str, ...]
 
 
-def check_route(route: GeoRoute, fld: Field, safety_margin_m: float) -> SafetyReport:
-    """Re-project the lat/lon route and the field, then test clearance, boundary and visits."""
+def check_route(
+    route: GeoRoute, fld: Field, safety_margin_m: float, expected: Collection[str] | None = None
+) -> SafetyReport:
+    """Re-project the lat/lon route and the field, then test clearance, boundary and visits.
+    `expected`: the checkpoints this route must visit once (default: all but the uncoverable; a
+    sortie visits its own share)."""
     frame = Frame(fld.start.lat, fld.start.lon, 0.0)
     path_ll = np.asarray(route.path, dtype=float)
     xy = frame.xy(path_ll[:, 0], path_ll[:, 1])
@@ -59,18 +64,28 @@ def check_route(route: GeoRoute, fld: Field, safety_margin_m: float) -> SafetyRe
         if not boundary.buffer(1e-3).covers(line):
             inside = False
             violations.append("the route leaves the boundary")
-    _check_visits(route, fld, frame, xy, violations, safety_margin_m)
+    _check_visits(route, fld, frame, xy, violations, safety_margin_m, expected)
     return SafetyReport(min_clearance_m=min_clear, inside_boundary=inside, violations=tuple(violations))
 
 
 def _check_visits(
-    route: GeoRoute, fld: Field, frame: Frame, xy: np.ndarray, violations: list[str], margin: float
+    route: GeoRoute,
+    fld: Field,
+    frame: Frame,
+    xy: np.ndarray,
+    violations: list[str],
+    margin: float,
+    expected: Collection[str] | None = None,
 ) -> None:
     skipped = {u.name for u in route.uncoverable}
     names = sorted(v.name for v in route.visits)
-    expected = sorted(c.name for c in fld.checkpoints if c.name not in skipped)
-    if names != expected:
-        missing = sorted(set(expected) - set(names))
+    want = (
+        sorted(c.name for c in fld.checkpoints if c.name not in skipped)
+        if expected is None
+        else sorted(expected)
+    )
+    if names != want:
+        missing = sorted(set(want) - set(names))
         violations.append(f"the route does not visit every checkpoint once (missing: {', '.join(missing)})")
     by_name = {c.name: c for c in fld.checkpoints}
     _check_skipped(route, fld, frame, by_name, violations, margin)

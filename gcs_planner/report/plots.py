@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -109,12 +111,13 @@ def plot_route(plan, path: Path, title: str = "") -> None:
     save(_route_figure(plan, title), path)
 
 
-def route_png(plan, title: str = "") -> bytes:
-    return png(_route_figure(plan, title))
+def route_png(plan, title: str = "", sorties: Sequence[Any] = ()) -> bytes:
+    return png(_route_figure(plan, title, sorties))
 
 
-def _route_figure(plan, title: str = "") -> Figure:
-    """The paper's Fig. 12 / 15 view: straight-line RP route dotted, final route solid, visit order."""
+def _route_figure(plan, title: str = "", sorties: Sequence[Any] = ()) -> Figure:
+    """The paper's Fig. 12 / 15 view: straight-line RP route dotted, final route solid, visit order.
+    `sorties` (Plans, one per battery): each drawn in its own colour instead of the one route."""
     from matplotlib.patches import Circle
 
     scene = plan.scene
@@ -124,12 +127,25 @@ def _route_figure(plan, title: str = "") -> Figure:
     ax.plot(
         nodes[:, 0], nodes[:, 1], linestyle=":", color="grey", linewidth=1.0, label="RP only (straight lines)"
     )
-    ax.plot(plan.path[:, 0], plan.path[:, 1], color="tab:blue", linewidth=1.4, label="RP + PP + CP")
-    for k, i in enumerate(plan.order):
-        x, y = plan.visit_xy[i]
-        ax.annotate(
-            f"{k + 1}:{scene.names[i]}", (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6
-        )
+    if sorties:
+        colours = plt.get_cmap("tab10")
+        for k, sub in enumerate(sorties):
+            ax.plot(
+                sub.path[:, 0], sub.path[:, 1], color=colours(k % 10), linewidth=1.4, label=f"sortie {k + 1}"
+            )
+            for j, i in enumerate(sub.order):
+                x, y = sub.visit_xy[i]
+                ax.annotate(
+                    f"{k + 1}.{j + 1}:{sub.scene.names[i]}", (x, y), textcoords="offset points",
+                    xytext=(3, 3), fontsize=6,
+                )  # fmt: skip
+    else:
+        ax.plot(plan.path[:, 0], plan.path[:, 1], color="tab:blue", linewidth=1.4, label="RP + PP + CP")
+        for k, i in enumerate(plan.order):
+            x, y = plan.visit_xy[i]
+            ax.annotate(
+                f"{k + 1}:{scene.names[i]}", (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6
+            )
     for i in np.flatnonzero(plan.relocated):
         px, py = scene.points[i]
         ax.add_patch(

@@ -9,6 +9,7 @@ import numpy as np
 
 from gcs_planner.mission.flight_profile import flight_profile
 from gcs_planner.mission.items import Mission
+from gcs_planner.mission.sorties import SortieMissions
 from gcs_planner.plan.flight_time import VehicleLimits, estimate
 from gcs_planner.plan.planner import Plan
 from gcs_planner.plan.safety import SafetyReport
@@ -74,4 +75,25 @@ def flight_time_entry(mission: Mission) -> dict[str, Any]:
         "arm_to_disarm_s": round(ft.total_s, 1) if math.isfinite(ft.total_s) else None,
         "phases_s": {k: (round(v, 1) if math.isfinite(v) else None) for k, v in ft.phases.items()},
         "parameters": "defaults of the dialect (the vehicle's own are read at upload)",
+    }
+
+
+def sorties_entry(sm: SortieMissions) -> dict[str, Any]:
+    """summary.json's sortie figures: the budget, and each sortie's checkpoints, path and time."""
+    return {
+        "endurance_s": sm.endurance_s,
+        "reserve_pct": sm.reserve_pct,
+        "usable_s": round(sm.budget_s, 1),
+        "whole_mission_s": round(sm.whole_s, 1),
+        "sorties": [
+            {
+                "sortie": k,
+                "checkpoints": [v.name for v in sorted(r.visits, key=lambda v: v.order)],
+                "path_length_m": round(length, 3),
+                "flight_time_s": round(secs, 1),
+            }
+            for k, (r, length, secs) in enumerate(zip(sm.routes, sm.lengths_m, sm.times_s, strict=True), 1)
+        ],
+        "total_flight_time_s": round(sum(sm.times_s), 1),
+        "flight_time_model": "arm to disarm, the dialect's default parameters",
     }

@@ -1,0 +1,180 @@
+"""Split one tour into sorties that each fit a battery: route first, split second, then improve.
+
+The checkpoints are nodes of the leg matrix (field/nodes.py); a sortie is the list of checkpoint
+nodes it visits, flown home -> ... -> home, the last one ending at the finish. `t(a, b)` is the
+time between nodes (sortie_time.SortieTimes: out and back included), `budget` the usable time of
+one battery. The objective is the total flight time. Plain lists and callables in and out, so the
+tests can feed any matrix and compare with exhaustive search.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+
+from gcs_planner.errors import PlanningError
+
+Time = Callable[[int, int], float]
+Reorder = Callable[[list[int], int], list[int]]  # (sortie, end node) -> a better order or the same
+EPS = 1e-9
+
+
+def sortie_cost(seq: Sequence[int], t: Time, home: int, end: int) -> float:
+    """Time of one sortie: home -> seq... -> end."""
+    if not seq:
+        return 0.0
+    total = t(home, seq[0]) + t(seq[-1], end)
+    for a, b in itertools.pairwise(seq):
+        total += t(a, b)
+    return total
+
+
+def split_tour(
+    tour: Sequence[int], t: Time, budget: float, home: int = 0, finish: int = 0
+) -> list[list[int]]:
+    """The exact best split of `tour` into consecutive sorties within `budget` (Beasley's
+    route-first cluster-second DP, O(n^2) with the sweep cut where a sortie can only grow longer).
+    Raises PlanningError when no split fits (see `too_long` for the checkpoint to blame)."""
+    n = len(tour)
+    if n == 0:
+        return []
+    cum = np.zeros(n)
+    for k in range(1, n):
+        cum[k] = cum[k - 1] + t(tour[k - 1], tour[k])
+    best = np.full(n + 1, math.inf)
+    best[0] = 0.0
+    cut = np.full(n + 1, -1, dtype=np.int64)
+    for i in range(n):
+        if not math.isfinite(best[i]):
+            continue
+        out = t(home, tour[i])
+        for j in range(i, n):
+            core = out + cum[j] - cum[i]
+            if core > budget + EPS:
+                break  # legs are positive: a longer sortie only takes longer
+            cost = core + t(tour[j], finish if j == n - 1 else home)
+            if cost <= budget + EPS and best[i] + cost < best[j + 1] - EPS:
+                best[j + 1] = best[i] + cost
+                cut[j + 1] = i
+    if not math.isfinite(best[n]):
+        raise PlanningError("no split of the tour fits the budget")
+    sorties: list[list[int]] = []
+    j = n
+    while j > 0:
+        i = int(cut[j])
+        sorties.append([int(v) for v in tour[i:j]])
+        j = i
+    return sorties[::-1]
+
+
+def too_long(nodes: Sequence[int], t: Time, budget: float, home: int = 0, finish: int = 0) -> list[int]:
+    """Checkpoint nodes that no sortie can hold: out and back alone exceed the budget."""
+    return [c for c in nodes if min(t(home, c) + t(c, home), t(home, c) + t(c, finish)) > budget + EPS]
+
+
+def improve(
+    sorties: list[list[int]],
+    t: Time,
+    budget: float,
+    near: Mapping[int, Sequence[int]],
+    reorder: Reorder | None = None,
+    home: int = 0,
+    finish: int = 0,
+    max_rounds: int = 8,
+) -> list[list[int]]:
+    """Moves between sorties while the total time falls: relocate a checkpoint (to a position next
+    to one of its `near` neighbours in another sortie), swap two checkpoints of different sorties,
+    and `reorder` each sortie a move touched. Every sortie stays within `budget`; a sortie emptied
+    by relocations is dropped. The last sortie keeps the finish."""
+    work = [list(s) for s in sorties]
+
+    def end_of(k: int) -> int:
+        return finish if k == len(work) - 1 else home
+
+    def cost(k: int, seq: Sequence[int] | None = None) -> float:
+        return sortie_cost(work[k] if seq is None else seq, t, home, end_of(k))
+
+    costs = [cost(k) for k in range(len(work))]
+    for _ in range(max_rounds):
+        touched: set[int] = set()
+        where = {c: k for k, s in enumerate(work) for c in s}
+        for c in list(where):
+            a = where[c]
+            if _relocate(c, a, work, costs, where, near, cost, budget, touched):
+                continue
+            _swap(c, a, work, costs, where, near, cost, budget, touched)
+        if reorder is not None:
+            for k in sorted(touched):
+                if k < len(work) and len(work[k]) > 2:
+                    seq = reorder(work[k], end_of(k))
+                    new = cost(k, seq)
+                    if new < costs[k] - EPS:
+                        work[k], costs[k] = list(seq), new
+        empty = [k for k, s in enumerate(work) if not s]
+        if empty:
+            keep_last_finish = bool(work[-1]) or finish == home
+            work = [s for s in work if s]
+            if not keep_last_finish:  # the last sortie emptied: the new last must reach the finish
+                work = _refit_finish(work, t, budget, home, finish)
+            costs = [cost(k) for k in range(len(work))]
+        if not touched:
+            break
+    return work
+
+
+def _refit_finish(work: list[list[int]], t: Time, budget: float, home: int, finish: int) -> list[list[int]]:
+    """After the last sortie emptied, the sortie that now ends at the finish must still fit."""
+    if sortie_cost(work[-1], t, home, finish) <= budget + EPS:
+        return work
+    for k in range(len(work) - 1):
+        if sortie_cost(work[k], t, home, finish) <= budget + EPS:
+            return [*work[:k], *work[k + 1 :], work[k]]
+    return split_tour([c for s in work for c in s], t, budget, home, finish)
+
+
+def _relocate(c, a, work, costs, where, near, cost, budget, touched) -> bool:
+    seq_a = work[a]
+    i = seq_a.index(c)
+    rest = seq_a[:i] + seq_a[i + 1 :]
+    saved = costs[a] - cost(a, rest)
+    best: tuple[float, int, list[int]] | None = None
+    for nb in near.get(c, ()):
+        b = where.get(nb)
+        if b is None or b == a:
+            continue
+        j = work[b].index(nb)
+        for pos in (j, j + 1):
+            seq_b = [*work[b][:pos], c, *work[b][pos:]]
+            new_b = cost(b, seq_b)
+            gain = saved - (new_b - costs[b])
+            if new_b <= budget + EPS and gain > EPS and (best is None or gain > best[0]):
+                best = (gain, b, seq_b)
+    if best is None:
+        return False
+    _, b, seq_b = best
+    work[a], work[b] = rest, seq_b
+    costs[a], costs[b] = cost(a), cost(b)
+    where[c] = b
+    touched.update((a, b))
+    return True
+
+
+def _swap(c, a, work, costs, where, near, cost, budget, touched) -> bool:
+    for nb in near.get(c, ()):
+        b = where.get(nb)
+        if b is None or b == a:
+            continue
+        i, j = work[a].index(c), work[b].index(nb)
+        seq_a = [*work[a][:i], nb, *work[a][i + 1 :]]
+        seq_b = [*work[b][:j], c, *work[b][j + 1 :]]
+        new_a, new_b = cost(a, seq_a), cost(b, seq_b)
+        if new_a <= budget + EPS and new_b <= budget + EPS and new_a + new_b < costs[a] + costs[b] - EPS:
+            work[a], work[b] = seq_a, seq_b
+            costs[a], costs[b] = new_a, new_b
+            where[c], where[nb] = b, a
+            touched.update((a, b))
+            return True
+    return False

@@ -1,0 +1,164 @@
+"""The sortie split against exhaustive search: every cut set of small giant tours, every partition
+and order of tiny instances; and the moves never break the budget or lose a checkpoint."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs_planner.errors import PlanningError
+from gcs_planner.plan.sorties import improve, sortie_cost, split_tour, too_long
+
+
+def matrix_time(m: np.ndarray):
+    return lambda a, b: float(m[a, b])
+
+
+def random_times(rng: np.random.Generator, n_nodes: int) -> np.ndarray:
+    """Asymmetric positive times: out legs carry a takeoff, back legs a landing, as the model's do."""
+    xy = rng.uniform(0, 1000, size=(n_nodes, 2))
+    d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) / 5.0 + rng.uniform(3, 6, (n_nodes, n_nodes))
+    d[0, 1:] += 40.0
+    d[1:, 0] += 25.0
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+def brute_split(tour: list[int], t, budget: float, home: int, finish: int) -> float:
+    """Every set of cut points: the cheapest split whose sorties all fit."""
+    n = len(tour)
+    best = math.inf
+    for mask in range(1 << (n - 1)):
+        cuts = [0] + [k + 1 for k in range(n - 1) if mask >> k & 1] + [n]
+        parts = [tour[a:b] for a, b in itertools.pairwise(cuts)]
+        costs = [
+            sortie_cost(p, t, home, finish if k == len(parts) - 1 else home) for k, p in enumerate(parts)
+        ]
+        if max(costs) <= budget + 1e-9:
+            best = min(best, sum(costs))
+    return best
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 9), st.integers(0, 2**31 - 1), st.floats(0.0, 1.0), st.booleans())
+def test_the_split_is_the_best_of_every_cut_set(n: int, seed: int, slack: float, open_path: bool) -> None:
+    rng = np.random.default_rng(seed)
+    finish = 1 if open_path else 0
+    first = 2 if open_path else 1
+    m = random_times(rng, n + first)
+    if open_path:
+        m[0, 1] = m[1, 0] = 0.0
+    t = matrix_time(m)
+    tour = list(rng.permutation(np.arange(first, first + n)).astype(int))
+    tightest = max(min(t(0, c) + t(c, 0), t(0, c) + t(c, finish)) for c in tour)
+    budget = tightest + slack * (sortie_cost(tour, t, 0, finish) - tightest) + 1.0
+    expected = brute_split(tour, t, budget, 0, finish)
+    if not math.isfinite(expected):
+        with pytest.raises(PlanningError):
+            split_tour(tour, t, budget, 0, finish)
+        return
+    parts = split_tour(tour, t, budget, 0, finish)
+    assert [c for p in parts for c in p] == tour  # consecutive pieces of the giant tour, in order
+    costs = [sortie_cost(p, t, 0, finish if k == len(parts) - 1 else 0) for k, p in enumerate(parts)]
+    assert max(costs) <= budget + 1e-9
+    assert sum(costs) == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_checkpoint_beyond_any_battery_is_named() -> None:
+    m = np.array([[0, 10, 500], [8, 0, 9], [400, 9, 0]], dtype=float)
+    assert too_long([1, 2], matrix_time(m), 100.0) == [2]
+    assert too_long([1], matrix_time(m), 100.0) == []
+
+
+def best_partition(nodes: list[int], t, budget: float) -> float:
+    """Every set partition of the checkpoints, every order of every block (closed tours)."""
+    best = math.inf
+
+    def partitions(items: list[int]):
+        if not items:
+            yield []
+            return
+        head, rest = items[0], items[1:]
+        for part in partitions(rest):
+            for k in range(len(part)):
+                yield [*part[:k], [head, *part[k]], *part[k + 1 :]]
+            yield [[head], *part]
+
+    for part in partitions(nodes):
+        total = 0.0
+        for block in part:
+            c = min(sortie_cost(list(p), t, 0, 0) for p in itertools.permutations(block))
+            if c > budget + 1e-9:
+                total = math.inf
+                break
+            total += c
+        best = min(best, total)
+    return best
+
+
+def exact_reorder(t):
+    def reorder(seq: list[int], end: int) -> list[int]:
+        return list(min(itertools.permutations(seq), key=lambda p: sortie_cost(list(p), t, 0, end)))
+
+    return reorder
+
+
+def test_two_clusters_interleaved_in_the_giant_tour_are_flown_one_per_sortie() -> None:
+    """East and west clusters, the giant tour zig-zagging between them: the split of that tour
+    alone pays for the zig-zags, the moves recover the enumerated optimum."""
+    xy = np.array([[0, 0], [500, 0], [510, 20], [520, -10], [-500, 0], [-510, 15], [-520, -15]], float)
+    m = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) / 5.0 + 3.0
+    np.fill_diagonal(m, 0.0)
+    t = matrix_time(m)
+    tour = [1, 4, 2, 5, 3, 6]
+    budget = 240.0
+    opt = best_partition(tour, t, budget)
+    near = {c: sorted((d for d in tour if d != c), key=lambda d: m[c, d])[:3] for c in tour}
+    first = split_tour(tour, t, budget)
+    got = improve(first, t, budget, near, exact_reorder(t))
+    total = sum(sortie_cost(s, t, 0, 0) for s in got)
+    assert sum(sortie_cost(s, t, 0, 0) for s in first) > opt + 1.0
+    assert total == pytest.approx(opt)
+    assert sorted(map(sorted, got)) == [[1, 2, 3], [4, 5, 6]]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 6), st.integers(0, 2**31 - 1), st.floats(0.0, 1.0))
+def test_moves_keep_every_checkpoint_once_within_budget_and_never_cost_more(
+    n: int, seed: int, slack: float
+) -> None:
+    rng = np.random.default_rng(seed)
+    m = random_times(rng, n + 1)
+    t = matrix_time(m)
+    tour = list(range(1, n + 1))
+    tightest = max(t(0, c) + t(c, 0) for c in tour)
+    budget = tightest + slack * (sortie_cost(tour, t, 0, 0) - tightest) + 1.0
+    parts = split_tour(tour, t, budget)
+    near = {c: [d for d in tour if d != c] for c in tour}
+    got = improve(parts, t, budget, near, exact_reorder(t))
+    assert sorted(c for s in got for c in s) == tour
+    assert all(s and sortie_cost(s, t, 0, 0) <= budget + 1e-9 for s in got)
+    total = sum(sortie_cost(s, t, 0, 0) for s in got)
+    assert total <= sum(sortie_cost(s, t, 0, 0) for s in parts) + 1e-9
+    assert total >= best_partition(tour, t, budget) - 1e-6  # the enumeration is a true optimum
+
+
+def test_an_emptied_last_sortie_hands_the_finish_on() -> None:
+    """Open path: node 1 is the finish. Whatever the moves do, the last sortie ends there."""
+    rng = np.random.default_rng(3)
+    m = random_times(rng, 7)
+    m[0, 1] = m[1, 0] = 0.0
+    t = matrix_time(m)
+    tour = [2, 3, 4, 5, 6]
+    budget = max(t(0, c) + t(c, 0) for c in tour) + 30.0
+    parts = split_tour(tour, t, budget, 0, 1)
+    near = {c: [d for d in tour if d != c] for c in tour}
+    got = improve(parts, t, budget, near, exact_reorder(t), 0, 1)
+    costs = [sortie_cost(s, t, 0, 1 if k == len(got) - 1 else 0) for k, s in enumerate(got)]
+    assert max(costs) <= budget + 1e-9
+    assert sorted(c for s in got for c in s) == tour

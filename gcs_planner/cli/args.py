@@ -93,14 +93,16 @@ def mission_options(
         raise OptionError(f"mission option: {exc}") from None
 
 
-def plan_from_args(field: Path, args: dict[str, Any]):
-    """Plan a field from a command's planning options (its `locals()`): one path for plan, export, upload."""
+def plan_from_args(field: Path, args: dict[str, Any], only: list[str] | None = None):
+    """Plan a field from a command's planning options (its `locals()`): one path for plan, export,
+    upload; `only`: plan these checkpoints of the field (resume)."""
     from gcs_planner.plan.pipeline import plan_field
 
     options = plan_options(args)
     return plan_field(
         field,
         options,
+        only=only,
         fix=args["fix"],
         pick=args["pick"],
         max_coverage_loss=args["max_coverage_loss"],

@@ -9,9 +9,10 @@ from typing import Annotated, Any
 
 import typer
 
+from gcs_planner.cli import checks
 from gcs_planner.cli.app import SITL_TARGETS, app, reports_errors
 from gcs_planner.cli.args import check_options, echo_warnings, mission_from_args, plan_from_args
-from gcs_planner.cli.options import FIELD_VALUES, MISSION_BUILD, PLANNING, SORTIES, with_options
+from gcs_planner.cli.options import FIELD_VALUES, MISSION_BUILD, PLANNING, SORTIES, _opt, with_options
 from gcs_planner.errors import OptionError
 
 SourceArg = Annotated[
@@ -57,6 +58,14 @@ SpeedupOpt = Annotated[
     float | None,
     typer.Option("--speedup", help="--sitl: simulation speed-up (default: bundled 20, px4 4, ardupilot 10)."),
 ]
+SortieOpt = Annotated[
+    int | None,
+    typer.Option("--sortie", help="With --endurance-s: upload (and with --start fly) only sortie K."),
+]
+YesOpt = Annotated[
+    bool,
+    typer.Option("--yes", help="Between sorties, go on without asking (the vehicle still must be ready)."),
+]
 ForceAutopilotOpt = Annotated[
     str | None,
     typer.Option(
@@ -96,26 +105,73 @@ def _record_prefix(sitl: str | None) -> str:
     return {None: "upload", "bundled": "sitl"}.get(sitl, f"sitl-{sitl}")
 
 
+FLYING = (
+    _opt("connect", ConnectOpt, None),
+    _opt("sitl", SitlOpt, None),
+    _opt("output", OutOpt, None),
+    _opt("start", StartOpt, False),
+    _opt("on_abort", AbortOpt, "rtl"),
+    _opt("home_tolerance_m", HomeTolOpt, 5.0),
+    _opt("connect_timeout_s", ConnTimeoutOpt, 30.0),
+    _opt("ready_timeout_s", ReadyTimeoutOpt, 120.0),
+    _opt("arm_timeout_s", ArmTimeoutOpt, 90.0),
+    _opt("no_live", NoLiveOpt, False),
+    _opt("speedup", SpeedupOpt, None),
+    _opt("autopilot", ForceAutopilotOpt, None),
+    _opt("sortie", SortieOpt, None),
+    _opt("yes", YesOpt, False),
+)
+
+
 @app.command()
 @reports_errors
-@with_options(PLANNING, MISSION_BUILD, SORTIES, FIELD_VALUES)
-def upload(
-    source: SourceArg,
-    connect: ConnectOpt = None,
-    sitl: SitlOpt = None,
-    output: OutOpt = None,
-    start: StartOpt = False,
-    on_abort: AbortOpt = "rtl",
-    home_tolerance_m: HomeTolOpt = 5.0,
-    connect_timeout_s: ConnTimeoutOpt = 30.0,
-    ready_timeout_s: ReadyTimeoutOpt = 120.0,
-    arm_timeout_s: ArmTimeoutOpt = 90.0,
-    no_live: NoLiveOpt = False,
-    speedup: SpeedupOpt = None,
-    autopilot: ForceAutopilotOpt = None,
+@with_options(FLYING, PLANNING, MISSION_BUILD, SORTIES, FIELD_VALUES)
+def upload(source: SourceArg, **opts: Any) -> None:
+    """Upload a planned field (or a .plan/.waypoints) to a vehicle, verify it, and optionally fly it."""
+    fly_source(source, opts)
+
+
+@app.command()
+@reports_errors
+@with_options(FLYING, PLANNING, MISSION_BUILD, SORTIES, FIELD_VALUES)
+def resume(
+    record: Annotated[Path, typer.Argument(help="Record directory of the interrupted flight (upload -o).")],
+    field: Annotated[
+        Path | None, typer.Option("--field", help="The field flown (default: the one the record names).")
+    ] = None,
     **opts: Any,
 ) -> None:
-    """Upload a planned field (or a .plan/.waypoints) to a vehicle, verify it, and optionally fly it."""
+    """Plan and fly a new mission over the checkpoints an interrupted flight did not reach."""
+    from gcs_planner.vehicle.resume import read_record
+
+    done = read_record(record, field)
+    left = [n for n in done.checkpoints if n not in set(done.reached)]
+    typer.echo(
+        f"{record}: {len(done.reached)} of {len(done.checkpoints)} checkpoints reached in "
+        f"{len(done.flights)} flight(s); {len(left)} left"
+    )
+    if not left:
+        typer.echo("nothing to resume: every checkpoint was reached")
+        return
+    if opts["output"] is None:
+        opts["output"] = record.parent / f"{record.name}-resume"
+    fly_source(done.field, opts, only=left, resumes=done.link())
+
+
+def fly_source(
+    source: Path, opts: dict[str, Any], only: list[str] | None = None, resumes: Any = None
+) -> None:
+    """`upload` (and `resume`, over the checkpoints `only`): checks, plan, then the flight sequence."""
+    connect, sitl, output, start = (
+        opts.pop("connect"),
+        opts.pop("sitl"),
+        opts.pop("output"),
+        opts.pop("start"),
+    )
+    on_abort, home_tolerance_m = opts.pop("on_abort"), opts.pop("home_tolerance_m")
+    connect_timeout_s, ready_timeout_s = opts.pop("connect_timeout_s"), opts.pop("ready_timeout_s")
+    arm_timeout_s, no_live, speedup = opts.pop("arm_timeout_s"), opts.pop("no_live"), opts.pop("speedup")
+    autopilot, sortie, yes = opts.pop("autopilot"), opts.pop("sortie"), opts.pop("yes")
     from gcs_planner.mission.files import check_set
     from gcs_planner.vehicle.home_check import check_tolerance
     from gcs_planner.vehicle.upload import (
@@ -145,8 +201,13 @@ def upload(
         if not (math.isfinite(value) and value > 0):
             raise OptionError(f"{name}: must be positive, got {value}")
     check_tolerance(home_tolerance_m)
-    mission_options = mission_from_args(opts, autopilot or (sitl if sitl in ("px4", "ardupilot") else "px4"))
+    dialect = autopilot or (sitl if sitl in ("px4", "ardupilot") else "px4")
+    mission_options = mission_from_args(opts, dialect)
     check_options(opts)
+    if sortie is not None:
+        checks.integer("--sortie", sortie, 1, 10_000)
+        if opts["endurance_s"] is None:
+            raise OptionError("--sortie: needs --endurance-s (the sorties are planned from it)")
     if not source.is_file():
         raise OptionError(f"{source}: no such file")
     if output is not None:
@@ -166,12 +227,14 @@ def upload(
         forced=autopilot,
         speedup=(speedup or 20.0) if sitl == "bundled" else 1.0,
         echo=typer.echo,
+        confirm=None if yes else _confirm,
+        resumes=resumes,
     )
     planned = None
     if suffix in (".geojson", ".json"):
         job.mission_options = mission_options
         typer.echo(f"planning {source} ...")
-        planned = plan_from_args(source, opts)
+        planned = plan_from_args(source, opts, only=only)
         echo_warnings(planned.warnings)
         job.route = planned.route
         job.plan_summary = summarize(planned, len(planned.route.path))
@@ -181,11 +244,14 @@ def upload(
             f"path {p.length_m:.1f} m "
             f"in {planned.elapsed_s:.1f} s"
         )
+        _plan_sorties(job, planned, mission_options, dialect, opts, sortie)
     elif suffix in (".plan", ".waypoints"):
+        if opts["endurance_s"] is not None:
+            raise OptionError("--endurance-s: plans the sorties of a field; a mission file flies as it is")
         preflight(job)  # every check of the file, before any connection: exit 2, nothing sent
     else:
         raise OptionError(f"{source.name}: upload takes a field .geojson, a .plan or a .waypoints")
-    job.map_page = _map_page(source, planned)
+    job.map_page = _map_page(source, None if job.sorties else planned)  # a sortie: its own path
     typer.echo(f"record directory: {job.out_dir}")
     if sitl in ("px4", "ardupilot"):
         result = run_real_sitl_upload(job, sitl, speedup)
@@ -197,6 +263,30 @@ def upload(
         result = asyncio.run(run_upload(job))
     if result.exit_code:
         raise typer.Exit(result.exit_code)
+
+
+def _confirm(question: str) -> bool:
+    return typer.confirm(question, default=True)
+
+
+def _plan_sorties(
+    job: Any, planned: Any, mopts: Any, dialect: str, opts: dict[str, Any], sortie: int | None
+) -> None:
+    """--endurance-s: the sorties the job flies (the split priced with `dialect`'s defaults)."""
+    from gcs_planner.cli.args import sorties_from_args
+    from gcs_planner.cli.plan_commands import _echo_sorties
+
+    sm = sorties_from_args(planned, mopts, dialect, opts)
+    if sm is None:
+        return
+    _echo_sorties(sm)
+    count = len(sm.routes)
+    if sortie is not None and sortie > count:
+        raise OptionError(f"--sortie: {sortie} is outside [1, {count}] (the plan has {count} sortie(s))")
+    if sm.split is not None:
+        job.sorties, job.sortie, job.route = sm.routes, sortie, sm.routes[(sortie or 1) - 1]
+    else:
+        job.route = sm.routes[0]
 
 
 def _map_page(source: Path, planned: Any) -> Any:

@@ -93,6 +93,9 @@ def plan(
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
     sm = sorties_from_args(planned, mopts, autopilot, opts)
+    route = planned.route
+    if sm is not None and sm.split is None:  # one mission: the tour, or re-ordered to fit the battery
+        mission, route = sm.missions[0], sm.routes[0]
     summary = plan_summary(
         planned.plan,
         planned.safety,
@@ -108,7 +111,7 @@ def plan(
     outputs: dict[str, str | bytes] = {
         "route.geojson": write_sorties_geojson(sm.routes, choice=planned.choice)
         if split
-        else write_route_geojson(planned.route, choice=planned.choice),
+        else write_route_geojson(route, choice=planned.choice),
         "summary.json": json.dumps(summary, indent=2, allow_nan=False) + "\n",
     }
     if split:
@@ -196,7 +199,7 @@ def export(
     if sm is not None and sm.split is not None:
         written = export_sorties(sm.routes, output, mopts, autopilot)
     else:
-        written = [export_mission(planned.route, output, mopts, autopilot)]
+        written = [export_mission(sm.routes[0] if sm else planned.route, output, mopts, autopilot)]
     _echo_plan(field, planned, len(mission.items), opts["end"])
     if sm is not None:
         _echo_sorties(sm)

@@ -105,6 +105,17 @@ def plan_sortie_missions(
         missions = tuple(build_mission(r, options, autopilot) for r in split.routes)
         times = tuple(mission_time_s(m, limits) for m in missions)
         excess = max(times) - budget
+        if excess <= 0 and len(missions) == 1:  # one sortie after all: the tour, re-ordered to fit
+            return SortieMissions(
+                missions,
+                split.routes,
+                times,
+                (split.plans[0].length_m,),
+                whole_s,
+                endurance_s,
+                reserve_pct,
+                None,
+            )
         if excess <= 0:
             lengths = tuple(p.length_m for p in split.plans)
             return SortieMissions(

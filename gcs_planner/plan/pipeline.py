@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Collection
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -48,11 +49,16 @@ def plan_field(
     max_coverage_loss: float | None = None,
     sweep_weight: bool = True,
     strict: bool = False,
+    only: Collection[str] | None = None,
     **overrides: float | None,
 ) -> Planned:
-    """Validate, project, rasterise, plan (picking from the CP front), convert back and re-check."""
+    """Validate, project, rasterise, plan (picking from the CP front), convert back and re-check.
+    `only`: plan these checkpoints of the field and no other (a resumed flight); the safety check
+    then expects exactly them."""
     t0 = time.perf_counter()
     fld = load_field(path, fix=fix)
+    if only is not None:
+        fld = _only(fld, only)
     mission = fld.mission.overridden(**overrides)
     scene = build_scene(fld, mission)
     grid = build_grid(scene)
@@ -73,6 +79,16 @@ def plan_field(
         warnings=fld.warnings + tuple(notes),
         cache=cache,
     )
+
+
+def _only(fld: Field, names: Collection[str]) -> Field:
+    wanted = set(names)
+    unknown = sorted(wanted - {c.name for c in fld.checkpoints})
+    if unknown:
+        raise FieldError([f"checkpoint {n!r} is not in the field" for n in unknown])
+    if not wanted:
+        raise FieldError(["no checkpoint left to plan"])
+    return replace(fld, checkpoints=tuple(c for c in fld.checkpoints if c.name in wanted))
 
 
 def coverable_scene(

@@ -44,6 +44,11 @@ class UploadJob:
     echo: Callable[[str], None] = field(default=print)
     preflighted: bool = False  # the file's checks ran (and warned) before connecting
     map_page: MapPage | None = None  # map.html before the flight and again with the track
+    sorties: tuple[Any, ...] = ()  # GeoRoutes of the sorties, in flying order (empty: one mission)
+    sortie: int | None = None  # --sortie K: only that one (1-based)
+    # between sorties: asked with the prompt, True to go on; None flies on by itself (--yes)
+    confirm: Callable[[str], bool] | None = None
+    resumes: dict[str, Any] | None = None  # the interrupted flight this one resumes (record link)
 
 
 @dataclass
@@ -54,15 +59,26 @@ class UploadResult:
     out_dir: Path | None = None
 
 
-def _mission_for(job: UploadJob, dialect: str) -> Any:
+def flights(job: UploadJob) -> list[tuple[int, Any]]:
+    """(sortie number, GeoRoute or None for a mission file) of each mission this job flies."""
+    if not job.sorties:
+        return [(0, job.route)]
+    numbered = list(enumerate(job.sorties, 1))
+    if job.sortie is not None:
+        return [numbered[job.sortie - 1]]
+    return numbered if job.start else numbered[:1]
+
+
+def _mission_for(job: UploadJob, dialect: str, route: Any = None) -> Any:
     """The mission in the vehicle's dialect: built from the plan, or the loaded file checked;
     what the autopilot will do differently is said here, and what it would store differently from
     the file (a hold cut to whole seconds) is refused before anything is sent."""
     from gcs_planner.mission import build_mission, load_mission_file
     from gcs_planner.mission.build import mission_notes
 
-    if job.route is not None:
-        mission = build_mission(job.route, job.mission_options, dialect)  # type: ignore[arg-type]
+    route = route if route is not None else job.route
+    if route is not None:
+        mission = build_mission(route, job.mission_options, dialect)  # type: ignore[arg-type]
         for note in mission_notes(mission, job.mission_options):
             job.echo(f"warning: {note}")
         return mission
@@ -126,17 +142,60 @@ def _checked_file(job: UploadJob, mission: Any) -> Any:
     return mission
 
 
-def _reference(job: UploadJob, mission: Any, limits: Any) -> Any:
+def _reference(job: UploadJob, mission: Any, limits: Any, route: Any = None) -> Any:
     from gcs_planner.vehicle.flight_report import ref_from_mission, ref_from_route
 
-    if job.route is not None:
-        return ref_from_route(job.route, mission, limits)
+    route = route if route is not None else job.route
+    if route is not None:
+        return ref_from_route(route, mission, limits)
     return ref_from_mission(mission, limits)
 
 
 async def run_upload(job: UploadJob) -> UploadResult:
-    """The upload (and flight) sequence against `job.url`. Raises GcsError for the CLI's error line."""
-    from gcs_planner.vehicle.connect import connect, read_limits, setup_rates, wait_ready
+    """The upload (and flight) sequence against `job.url`; sorties one after the other on one
+    connection, each after the operator's go and the vehicle ready again. Raises GcsError for the
+    CLI's error line."""
+    from gcs_planner.vehicle.battery import BatteryWatch
+    from gcs_planner.vehicle.connect import connect
+
+    echo = job.echo
+    todo = flights(job)
+    async with connect(job.url, job.connect_timeout_s, job.forced, warn=echo) as v:  # type: ignore[arg-type]
+        echo(f"connected to {v.autopilot} (heartbeat: {v.autopilot_reported}) at {job.url}")
+        battery = BatteryWatch(v)
+        battery.start()
+        result = UploadResult(0, None, None, job.out_dir)
+        for n, (k, route) in enumerate(todo):
+            if n and not _go_on(job, k):
+                echo(f"stopped before sortie {k} of {len(job.sorties)} (nothing more uploaded)")
+                return result
+            out = job.out_dir / f"sortie-{k}" if k else job.out_dir
+            if k:
+                echo(f"sortie {k} of {len(job.sorties)}: record {out}")
+            result = await _fly_one(v, job, route, out, k, battery)
+            if result.exit_code:
+                return result
+        if job.sorties and not job.start and job.sortie is None:
+            echo(
+                f"uploaded sortie 1 of {len(job.sorties)}; --sortie K uploads another, --start flies "
+                "them one after the other"
+            )
+        return result
+
+
+def _go_on(job: UploadJob, k: int) -> bool:
+    """The operator's go between sorties (the vehicle is down and disarmed)."""
+    ask = f"sortie {k - 1} landed: change the battery, then go on with sortie {k} of {len(job.sorties)}?"
+    if job.confirm is None:
+        job.echo(f"{ask} (--yes: going on)")
+        return True
+    return job.confirm(ask)
+
+
+async def _fly_one(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int, battery: Any) -> UploadResult:
+    """One mission: record, wait ready, home check, upload + verify, [arm, fly, report]."""
+    from gcs_planner.vehicle.battery import endurance_warning
+    from gcs_planner.vehicle.connect import read_limits, setup_rates, wait_ready
     from gcs_planner.vehicle.display import FlightStatus, make_display
     from gcs_planner.vehicle.flight_report import build_report, report_lines
     from gcs_planner.vehicle.fly import FlyOptions, fly_mission
@@ -145,97 +204,122 @@ async def run_upload(job: UploadJob) -> UploadResult:
     from gcs_planner.vehicle.transfer import UploadFailed, clear_all, upload_and_verify, verify_held
 
     echo = job.echo
-    rec = Recorder(job.out_dir, map_page=job.map_page)
+    rec = Recorder(out_dir, map_page=job.map_page)
     page = ", map.html" if job.map_page is not None else ""
-    async with connect(job.url, job.connect_timeout_s, job.forced, warn=echo) as v:  # type: ignore[arg-type]
-        echo(f"connected to {v.autopilot} (heartbeat: {v.autopilot_reported}) at {job.url}")
-        mission = _mission_for(job, v.autopilot)
-        rec.start(
-            mission, url=job.url, autopilot=v.autopilot, source=str(job.source), plan_summary=job.plan_summary
+    mission = _mission_for(job, v.autopilot, route)
+    summary = job.plan_summary
+    if k:
+        summary = {**(summary or {}), "sortie": k, "sorties": len(job.sorties)}
+    rec.start(mission, url=job.url, autopilot=v.autopilot, source=str(job.source), plan_summary=summary)
+    if job.resumes is not None:
+        rec.update(resumes=job.resumes)
+    echo(f"wrote {out_dir}/mission.plan, upload.json{page}")
+    for line in await setup_rates(v):
+        echo(f"warning: telemetry rate refused: {line}")
+    ready = await wait_ready(v, job.ready_timeout_s, echo)
+    limits = await read_limits(v)
+    ref = _reference(job, mission, limits, route)
+    rec.update(
+        vehicle_limits={"source": limits.source, "params": dict(limits.params)},
+        planned_time={
+            "airborne_s": round(ref.planned.airborne_s, 1),
+            "arm_to_disarm_s": round(ref.planned.total_s, 1),
+            "phases_s": {k: round(x, 1) for k, x in ref.planned.phases.items()},
+        },
+    )
+    planned_home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
+    try:
+        hc = check_home(
+            planned_home, (ready.home_lat, ready.home_lon, ready.home_amsl_m), job.home_tolerance_m
         )
-        echo(f"wrote {job.out_dir}/mission.plan, upload.json{page}")
-        for line in await setup_rates(v):
-            echo(f"warning: telemetry rate refused: {line}")
-        ready = await wait_ready(v, job.ready_timeout_s, echo)
-        limits = await read_limits(v)
-        ref = _reference(job, mission, limits)
-        rec.update(
-            vehicle_limits={"source": limits.source, "params": dict(limits.params)},
-            planned_time={
-                "airborne_s": round(ref.planned.airborne_s, 1),
-                "arm_to_disarm_s": round(ref.planned.total_s, 1),
-                "phases_s": {k: round(x, 1) for k, x in ref.planned.phases.items()},
-            },
+    except VehicleError as exc:
+        rec.update(verification={"ok": False, "state": "not uploaded", "error": str(exc)})
+        raise
+    rec.update(home_check=hc.as_dict())
+    try:
+        ver = await upload_and_verify(v, mission, echo)
+    except UploadFailed as exc:
+        rec.update(verification={"state": "failed", **exc.verification.as_dict()})
+        raise
+    rec.update(verification={"state": "verified", **ver.as_dict()})
+    echo(
+        f"verified: the vehicle holds exactly the {ver.mission_items} mission items and "
+        f"{ver.fence_items} fence items sent (as {v.autopilot} stores them)"
+    )
+    echo(
+        f"planned flight: {ref.planned.airborne_s:.0f} s airborne, {ref.planned.total_s:.0f} s arm to "
+        f"disarm (vehicle seconds; {limits.source} parameters)"
+    )
+    if not job.start:
+        echo("not started (pass --start to fly)")
+        return UploadResult(0, ver.as_dict(), None, out_dir)
+    changed = await verify_held(v, mission, echo)
+    if changed:
+        cleared = await clear_all(v)
+        rec.update(verification={"state": "changed before arming", "mismatches": changed, "cleared": cleared})
+        raise VehicleError(
+            f"the vehicle's mission changed after the upload ({changed[0]}"
+            + (f", +{len(changed) - 1} more" if len(changed) > 1 else "")
+            + "): not arming; "
+            + ("its mission was cleared" if cleared else "clearing it was NOT confirmed")
         )
-        planned_home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
-        try:
-            hc = check_home(
-                planned_home, (ready.home_lat, ready.home_lon, ready.home_amsl_m), job.home_tolerance_m
-            )
-        except VehicleError as exc:
-            rec.update(verification={"ok": False, "state": "not uploaded", "error": str(exc)})
-            raise
-        rec.update(home_check=hc.as_dict())
-        try:
-            ver = await upload_and_verify(v, mission, echo)
-        except UploadFailed as exc:
-            rec.update(verification={"state": "failed", **exc.verification.as_dict()})
-            raise
-        rec.update(verification={"state": "verified", **ver.as_dict()})
-        echo(
-            f"verified: the vehicle holds exactly the {ver.mission_items} mission items and "
-            f"{ver.fence_items} fence items sent (as {v.autopilot} stores them)"
-        )
-        echo(
-            f"planned flight: {ref.planned.airborne_s:.0f} s airborne, {ref.planned.total_s:.0f} s arm to "
-            f"disarm (vehicle seconds; {limits.source} parameters)"
-        )
-        if not job.start:
-            echo("not started (pass --start to fly)")
-            return UploadResult(0, ver.as_dict(), None, job.out_dir)
-        changed = await verify_held(v, mission, echo)
-        if changed:
-            cleared = await clear_all(v)
-            rec.update(
-                verification={"state": "changed before arming", "mismatches": changed, "cleared": cleared}
-            )
-            raise VehicleError(
-                f"the vehicle's mission changed after the upload ({changed[0]}"
-                + (f", +{len(changed) - 1} more" if len(changed) > 1 else "")
-                + "): not arming; "
-                + ("its mission was cleared" if cleared else "clearing it was NOT confirmed")
-            )
-        status = FlightStatus(total_items=len(mission.items))
-        display = make_display(status, job.live)
-        opts = FlyOptions(
-            on_abort=job.on_abort,
-            arm_timeout_s=job.arm_timeout_s,
-            monitor_timeout_s=job.monitor_timeout_s,
-            speedup=job.speedup,
-            home_tolerance_m=job.home_tolerance_m,
-        )
+    note = endurance_warning(ref.planned.total_s, battery.reading())
+    if note:
+        echo(f"warning: {note}")
+        rec.update(battery_warning=note)
+    status = FlightStatus(total_items=len(mission.items))
+    display = make_display(status, job.live)
+    opts = FlyOptions(
+        on_abort=job.on_abort,
+        arm_timeout_s=job.arm_timeout_s,
+        monitor_timeout_s=job.monitor_timeout_s,
+        speedup=job.speedup,
+        home_tolerance_m=job.home_tolerance_m,
+    )
+    battery.flight_started()
+    mark = len(v.tasks)
+    try:
         log = await fly_mission(v, ref, opts, display, status)
-        report = build_report(ref, log.track, log.outcome)
-        rec.flight(log.track, report)
-        for line in report_lines(report):
-            echo(line)
-        echo(f"wrote {job.out_dir}/flight.json, flight.geojson{page}")
-        code = (
-            0
-            if report["completed"]
-            else (130 if log.outcome.aborted and "Ctrl-C" in log.outcome.reason else 4)
-        )
-        if code == 4:
-            echo(f"error: flight not completed: {report['reason'] or 'vehicle did not land and disarm'}")
-        return UploadResult(code, ver.as_dict(), report, job.out_dir)
+    finally:  # this flight's watchers end with it: the next sortie starts its own
+        ended = v.tasks[mark:]
+        del v.tasks[mark:]
+        for task in ended:
+            task.cancel()
+        await asyncio.gather(*ended, return_exceptions=True)
+    battery.flight_ended(_airborne_s(log.track))
+    report = build_report(ref, log.track, log.outcome)
+    rec.flight(log.track, report)
+    for line in report_lines(report):
+        echo(line)
+    echo(f"wrote {out_dir}/flight.json, flight.geojson{page}")
+    code = (
+        0 if report["completed"] else (130 if log.outcome.aborted and "Ctrl-C" in log.outcome.reason else 4)
+    )
+    if code == 4:
+        echo(f"error: flight not completed: {report['reason'] or 'vehicle did not land and disarm'}")
+    return UploadResult(code, ver.as_dict(), report, out_dir)
+
+
+def _airborne_s(track: list[Any]) -> float:
+    """Vehicle seconds between the first and last sample above the ground (0 if never up)."""
+    from gcs_planner.vehicle.flight_report import AIRBORNE_M
+
+    up = [p.t_s for p in track if p.rel_alt_m > AIRBORNE_M]
+    return up[-1] - up[0] if len(up) > 1 else 0.0
 
 
 def _monitor_timeout_s(job: UploadJob, mission: Any, dialect: str) -> float:
     """Wall seconds to watch a simulated flight before giving up: three times the model's time."""
+    from gcs_planner.mission import build_mission
     from gcs_planner.plan.flight_time import VehicleLimits
 
-    ref = _reference(job, mission, VehicleLimits(dialect))  # type: ignore[arg-type]
-    planned = ref.planned.total_s if ref.planned is not None else 600.0
+    limits = VehicleLimits(dialect)  # type: ignore[arg-type]
+    longest = 0.0
+    for _, route in flights(job):  # each sortie is watched as long as the longest needs
+        m = mission if route is None else build_mission(route, job.mission_options, dialect)  # type: ignore[arg-type]
+        ref = _reference(job, m, limits, route)
+        longest = max(longest, ref.planned.total_s if ref.planned is not None else 600.0)
+    planned = longest
     return 60.0 + 3.0 * (min(planned, 1e5) + 120.0) / job.speedup
 
 

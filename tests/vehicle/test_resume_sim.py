@@ -1,0 +1,63 @@
+"""Resume on the bundled simulator: a flight ends half way (the vehicle returns by itself), `resume`
+plans the checkpoints it did not reach from the record and flies them; over the two flights every
+checkpoint is reached exactly once, and the new record links the old one."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from gcs_planner.cli.main import app
+from gcs_planner.mission.qgc_plan import read_plan
+from tests.cli.test_sorties_cli import FAST, FIELD
+from tests.kit.simkit import rtl_at_item, stores_like_the_real_stacks
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+ALL = sorted(f"C{i}" for i in range(1, 10))
+
+
+def reached(record: Path) -> list[str]:
+    flight = json.loads((record / "flight.json").read_text())
+    return [c["name"] for c in flight["checkpoints"] if c["reached"]]
+
+
+def test_an_interrupted_flight_resumes_over_what_it_did_not_reach(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    stores_like_the_real_stacks(monkeypatch)
+    field = tmp_path / "wall.geojson"
+    field.write_text(FIELD)
+    first = tmp_path / "first"
+    with monkeypatch.context() as m:
+        rtl_at_item(m, 8)  # PX4 seq: takeoff, speed, then waypoints; RTL before the end
+        res = CliRunner().invoke(app, ["upload", str(field), "--sitl", "--no-live", "-o", str(first), *FAST])
+    assert res.exit_code in (0, 4), res.output[-3000:]  # landed and disarmed, not every checkpoint
+    done = reached(first)
+    assert 0 < len(done) < len(ALL), done
+
+    second = tmp_path / "second"
+    res = CliRunner().invoke(app, ["resume", str(first), "--sitl", "--no-live", "-o", str(second), *FAST])
+    assert res.exit_code == 0, res.output[-3000:]
+    assert f"{len(done)} of 9 checkpoints reached in 1 flight(s); {9 - len(done)} left" in res.output
+    again = reached(second)
+    assert sorted(done + again) == ALL  # each exactly once over the two flights
+    mission = read_plan((second / "mission.plan").read_text())
+    stops = [it for it in mission.flight_items if it.command == 16 and it.param1 > 0]
+    assert len(stops) == len(ALL) - len(done)
+    up = json.loads((second / "upload.json").read_text())
+    assert up["resumes"]["record"] == str(first.resolve())
+    assert sorted(up["resumes"]["reached_before"]) == sorted(done)
+
+    res = CliRunner().invoke(app, ["resume", str(second), "--sitl", "--no-live", *FAST])
+    assert res.exit_code == 0 and "nothing to resume: every checkpoint was reached" in res.output
+
+
+def test_a_directory_that_is_no_record_is_one_line(tmp_path: Path) -> None:
+    res = CliRunner().invoke(app, ["resume", str(tmp_path), "--sitl"])
+    assert res.exit_code == 2
+    assert (
+        res.stderr.strip() == f"error: {tmp_path}: no upload.json here or in sortie-<k>/: not a flight record"
+    )

@@ -1,0 +1,81 @@
+"""Sorties flown on the bundled simulator: one after the other on one connection, each uploaded,
+verified and flown after the operator's go; `--sortie K` uploads one; a "no" at the prompt stops.
+
+The bundled vehicle is made to store missions as the real stacks do (tests/kit/simkit.py: on this
+branch its verbatim store fails every read-back verification, a known gap of the simulator).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from gcs_planner.cli.main import app
+from tests.cli.test_sorties_cli import FAST, FIELD
+from tests.kit.simkit import stores_like_the_real_stacks
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+ENDURANCE = ["--endurance-s", "310"]  # 264 s as one mission, 248 s usable: two sorties
+
+
+@pytest.fixture
+def field(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    stores_like_the_real_stacks(monkeypatch)
+    path = tmp_path / "wall.geojson"
+    path.write_text(FIELD)
+    return path
+
+
+def upload(field: Path, out: Path, *args: str, stdin: str | None = None):
+    return CliRunner().invoke(
+        app,
+        ["upload", str(field), "--sitl", "--no-live", "-o", str(out), *ENDURANCE, *FAST, *args],
+        input=stdin,
+    )
+
+
+def test_the_sorties_fly_one_after_the_other_and_reach_every_checkpoint_once(
+    field: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "rec"
+    res = upload(field, out, "--yes")
+    assert res.exit_code == 0, res.output[-3000:]
+    dirs = sorted(p.name for p in out.iterdir() if p.is_dir())
+    assert dirs == ["sortie-1", "sortie-2"], dirs
+    reached: list[str] = []
+    for k, d in enumerate(dirs, 1):
+        up = json.loads((out / d / "upload.json").read_text())
+        assert up["plan_summary"]["sortie"] == k and up["plan_summary"]["sorties"] == 2
+        assert up["verification"]["state"] == "verified"
+        flight = json.loads((out / d / "flight.json").read_text())
+        assert flight["completed"]
+        reached += [c["name"] for c in flight["checkpoints"] if c["reached"]]
+    assert sorted(reached) == sorted(f"C{i}" for i in range(1, 10))
+    assert res.output.count("vehicle: INFO: Takeoff complete") == 2  # one watcher per flight
+
+
+def test_sortie_k_uploads_that_one_only(field: Path, tmp_path: Path) -> None:
+    out = tmp_path / "rec"
+    res = upload(field, out, "--sortie", "2", "--connect-timeout-s", "30")
+    assert res.exit_code == 0, res.output[-3000:]
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["sortie-2"]
+    assert "not started" not in res.output  # --sitl flies
+
+
+def test_no_at_the_prompt_stops_after_the_landing(field: Path, tmp_path: Path) -> None:
+    out = tmp_path / "rec"
+    res = upload(field, out, stdin="n\n")
+    assert res.exit_code == 0, res.output[-3000:]
+    assert "stopped before sortie 2 of 2" in res.output
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["sortie-1"]
+
+
+def test_sortie_out_of_range_is_named_and_nothing_flies(field: Path, tmp_path: Path) -> None:
+    res = upload(field, tmp_path / "rec", "--sortie", "3")
+    assert res.exit_code == 2
+    lines = res.stderr.strip().splitlines()
+    assert lines[-1] == "error: --sortie: 3 is outside [1, 2] (the plan has 2 sortie(s))", lines
+    assert not (tmp_path / "rec").exists()

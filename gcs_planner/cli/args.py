@@ -28,6 +28,8 @@ def check_options(opts: dict[str, Any]) -> None:
         checks.planning(opts)
     if "endurance_s" in opts:
         checks.sorties(opts)
+    if "vehicles" in opts:
+        checks.fleet(opts)
     MissionParams().overridden(**mission_values(opts))
 
 
@@ -130,6 +132,23 @@ def mission_from_args(args: dict[str, Any], autopilot: str):
         args["gimbal_pitch_deg"],
         args["fence"],
         autopilot,
+    )
+
+
+def fleet_from_args(planned, mopts, autopilot: str, opts: dict[str, Any]):
+    """The fleet's missions when --vehicles is above 1 (else None)."""
+    if opts.get("vehicles", 1) <= 1:
+        return None
+    from gcs_planner.mission.fleet import plan_fleet_missions
+
+    return plan_fleet_missions(
+        planned,
+        mopts,
+        autopilot,  # type: ignore[arg-type]
+        opts["vehicles"],
+        opts["endurance_s"],
+        opts["reserve_pct"],
+        opts["path_planner"],
     )
 
 

@@ -103,6 +103,13 @@ def pareto_sweep(r_max_m: float | None, r_steps: int, weights: str, workers: int
 MAX_ENDURANCE_S = 86_400.0
 
 
+MAX_VEHICLES = 32
+
+
+def fleet(opts: dict[str, Any]) -> None:
+    integer("--vehicles", opts["vehicles"], 1, MAX_VEHICLES)
+
+
 def sorties(opts: dict[str, Any]) -> None:
     """--endurance-s (positive, at most a day) and --reserve-pct (in [0, 100))."""
     number("--reserve-pct", opts["reserve_pct"], 0.0, 100.0)

@@ -90,6 +90,12 @@ EnduranceOpt = Annotated[
 ReserveOpt = Annotated[
     float, typer.Option("--reserve-pct", help="Share of --endurance-s kept in reserve, % (0 to <100).")
 ]
+VehiclesOpt = Annotated[
+    int,
+    typer.Option(
+        "--vehicles", help="Split the checkpoints among K vehicles taking off together (min-max time)."
+    ),
+]
 FenceOpt = Annotated[bool, typer.Option("--fence/--no-fence", help="Boundary and obstacles as geofence.")]
 
 
@@ -119,6 +125,7 @@ MISSION_BUILD = (
     _opt("fence", FenceOpt, True),
 )
 SORTIES = (_opt("endurance_s", EnduranceOpt, None), _opt("reserve_pct", ReserveOpt, 20.0))
+FLEET = (_opt("vehicles", VehiclesOpt, 1),)
 FLIGHT_VALUES = (_opt("altitude_m", AltOpt, None), _opt("speed_m_s", SpeedOpt, None))
 GRID_VALUES = (
     _opt("cell_m", CellOpt, None),

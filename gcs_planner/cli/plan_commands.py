@@ -12,6 +12,7 @@ from gcs_planner.cli.app import app, reports_errors
 from gcs_planner.cli.args import (
     check_options,
     echo_warnings,
+    fleet_from_args,
     load_scene,
     mission_from_args,
     plan_from_args,
@@ -22,6 +23,7 @@ from gcs_planner.cli.options import (
     AUTOPILOT,
     FIELD_VALUES,
     FIX,
+    FLEET,
     GRID_VALUES,
     MISSION_BUILD,
     PICKING,
@@ -59,7 +61,7 @@ def _echo_plan(field: Path, planned: Any, items: int, end: str = "auto") -> None
 
 @app.command()
 @reports_errors
-@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, SORTIES, FIELD_VALUES)
+@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, SORTIES, FLEET, FIELD_VALUES)
 def plan(
     field: FieldArg,
     output: Annotated[
@@ -92,6 +94,10 @@ def plan(
     echo_warnings(planned.warnings)
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
+    fm = fleet_from_args(planned, mopts, autopilot, opts)
+    if fm is not None:
+        _write_fleet(field, output, planned, mission, fm)
+        return
     sm = sorties_from_args(planned, mopts, autopilot, opts)
     route = planned.route
     if sm is not None and sm.split is None:  # one mission: the tour, or re-ordered to fit the battery
@@ -134,6 +140,70 @@ def plan(
     typer.echo(f"wrote {output}/{', '.join(outputs)}")
 
 
+def _write_fleet(field: Path, output: Path, planned: Any, whole: Any, fm: Any) -> None:
+    """plan --vehicles K: mission-v<k>[-<s>].plan, route.geojson tagged by vehicle (and sortie)."""
+    import json
+
+    from gcs_planner.mission import write_plan
+    from gcs_planner.mission.files import check_set, write_set
+    from gcs_planner.mission.route_geojson import write_sorties_geojson
+    from gcs_planner.report.map_html import render_map_html
+    from gcs_planner.report.map_layers import sorties_map
+    from gcs_planner.report.plots import route_png
+    from gcs_planner.report.summary_json import fleet_entry, flight_time_entry, plan_summary
+
+    flat = [(v, s, r) for v, rs in enumerate(fm.routes, 1) for s, r in enumerate(rs, 1)]
+    many = any(len(rs) > 1 for rs in fm.routes)
+    tags = [{"vehicle": v, "sortie": s} if many else {"vehicle": v} for v, s, _ in flat]
+    labels = [f"vehicle {v} sortie {s}" if many else f"vehicle {v}" for v, s, _ in flat]
+    summary = plan_summary(
+        planned.plan,
+        planned.safety,
+        waypoints=len(whole.items),
+        extra=planned.choice,
+        uncoverable=planned.uncoverable,
+    )
+    summary["flight_time"] = flight_time_entry(whole)
+    summary.update(fleet_entry(fm))
+    routes = [r for _, _, r in flat]
+    outputs: dict[str, str | bytes] = {
+        "route.geojson": write_sorties_geojson(routes, choice=planned.choice, tags=tags),
+        "summary.json": json.dumps(summary, indent=2, allow_nan=False) + "\n",
+    }
+    missions = [m for ms in fm.missions for m in ms]
+    outputs.update({name: write_plan(m) for name, m in zip(fm.file_names(), missions, strict=True)})
+    plans = [p for ps in fm.plan.plans for p in ps]
+    outputs["route.png"] = route_png(
+        planned.plan,
+        title=f"{len(fm.routes)} vehicles, makespan {fm.makespan_s:.0f} s",
+        sorties=plans,
+        labels=labels,
+    )
+    page = sorties_map(
+        planned, routes, missions[0], f"{field.stem}: {len(fm.routes)} vehicles", groups=labels
+    )
+    outputs["map.html"] = render_map_html(page)
+    check_set(output, tuple(outputs))
+    write_set(output, outputs)
+    stale = drop_stale_missions(output, tuple(outputs))
+    _echo_plan(field, planned, len(whole.items), "auto")
+    _echo_fleet(fm)
+    if stale:
+        typer.echo(f"removed the previous plan's {', '.join(stale)}")
+    typer.echo(f"wrote {output}/{', '.join(outputs)}")
+
+
+def _echo_fleet(fm: Any) -> None:
+    d = fm.deconfliction
+    per = ", ".join(f"{sum(t):.0f}" for t in fm.times_s)
+    typer.echo(
+        f"{len(fm.routes)} vehicles: {per} s of flight each, makespan {fm.makespan_s:.0f} s; altitudes "
+        f"{', '.join(f'{a:g}' for a in d.altitudes_m)} m, takeoffs at "
+        f"{', '.join(f'{t:.0f}' for t in d.takeoff_at_s)} s; separation "
+        + ("kept" if d.ok else "NOT kept: see summary.json deconfliction")
+    )
+
+
 def _echo_sorties(sm: Any) -> None:
     if sm.split is None:
         typer.echo(
@@ -156,7 +226,7 @@ def drop_stale_missions(output: Path, written: tuple[str, ...]) -> list[str]:
 
     stale = []
     for p in sorted(output.glob("mission*.plan")):
-        if re.fullmatch(r"mission(-\d+)?\.plan", p.name) and p.name not in written and p.is_file():
+        if re.fullmatch(r"mission(-v?\d+)*\.plan", p.name) and p.name not in written and p.is_file():
             p.unlink()
             stale.append(p.name)
     return stale
@@ -164,7 +234,7 @@ def drop_stale_missions(output: Path, written: tuple[str, ...]) -> list[str]:
 
 @app.command()
 @reports_errors
-@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, SORTIES, FIELD_VALUES)
+@with_options(PLANNING, AUTOPILOT, MISSION_BUILD, SORTIES, FLEET, FIELD_VALUES)
 def export(
     field: FieldArg,
     output: Annotated[
@@ -195,14 +265,21 @@ def export(
     echo_warnings(planned.warnings)
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
-    sm = sorties_from_args(planned, mopts, autopilot, opts)
-    if sm is not None and sm.split is not None:
+    fm = fleet_from_args(planned, mopts, autopilot, opts)
+    sm = None if fm is not None else sorties_from_args(planned, mopts, autopilot, opts)
+    if fm is not None:
+        names = fm.file_names(output.stem, output.suffix)
+        flat = [r for rs in fm.routes for r in rs]
+        written = export_sorties(flat, output, mopts, autopilot, names=names)
+    elif sm is not None and sm.split is not None:
         written = export_sorties(sm.routes, output, mopts, autopilot)
     else:
         written = [export_mission(sm.routes[0] if sm else planned.route, output, mopts, autopilot)]
     _echo_plan(field, planned, len(mission.items), opts["end"])
     if sm is not None:
         _echo_sorties(sm)
+    if fm is not None:
+        _echo_fleet(fm)
     typer.echo(f"wrote {', '.join(str(p) for p in written)}")
 
 

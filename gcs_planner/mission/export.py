@@ -59,15 +59,22 @@ def sortie_paths(path: Path, count: int) -> list[Path]:
 
 
 def export_sorties(
-    routes: Sequence[GeoRoute], path: Path, options: MissionOptions, autopilot: Dialect
+    routes: Sequence[GeoRoute],
+    path: Path,
+    options: MissionOptions,
+    autopilot: Dialect,
+    names: Sequence[str] = (),
 ) -> list[Path]:
-    """One file per sortie beside `path` (`sortie_paths`), written as one set: all or none."""
+    """One file per sortie beside `path` (`sortie_paths`, or `names`: a fleet's X-v<k>.plan),
+    written as one set: all or none."""
     path = Path(path)
     suffix = path.suffix.lower()
     writer = _WRITERS.get(suffix)
     if writer is None:
         raise OptionError(f"cannot export to {suffix or 'a file without extension'!r} ({path.name})")
     targets = sortie_paths(path, len(routes))
+    if names and suffix != ".geojson":
+        targets = [path.with_name(n) for n in names]
     if suffix == ".geojson":
         texts = [write_sorties_geojson(routes)]
     else:

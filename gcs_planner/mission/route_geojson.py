@@ -64,15 +64,19 @@ def route_geojson(route: GeoRoute, choice: dict[str, Any] | None = None) -> dict
     return {"type": "FeatureCollection", "features": features}
 
 
-def sorties_geojson(routes: Sequence[GeoRoute], choice: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Sorties (or vehicles: `key`) as one collection: a "route" LineString per sortie with
-    `"sortie": k` (from 1), its visits carrying the same `"sortie"`; the uncoverable once."""
+def sorties_geojson(
+    routes: Sequence[GeoRoute], choice: dict[str, Any] | None = None, tags: Sequence[dict[str, int]] = ()
+) -> dict[str, Any]:
+    """Sorties (or vehicles) as one collection: a "route" LineString per sortie with `"sortie": k`
+    (from 1), its visits carrying the same; `tags` (one per route, e.g. {"vehicle": 2, "sortie":
+    1}) replace that numbering; the uncoverable once."""
     features: list[dict[str, Any]] = []
     for k, route in enumerate(routes, 1):
+        tag = tags[k - 1] if tags else {"sortie": k}
         part = route_geojson(route, choice)["features"]
         for f in part:
             if f["properties"]["role"] in ("route", "visit"):
-                f["properties"]["sortie"] = k
+                f["properties"].update(tag)
                 features.append(f)
     if routes:
         features += [
@@ -85,5 +89,8 @@ def write_route_geojson(route: GeoRoute, choice: dict[str, Any] | None = None) -
     return json.dumps(route_geojson(route, choice), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
 
 
-def write_sorties_geojson(routes: Sequence[GeoRoute], choice: dict[str, Any] | None = None) -> str:
-    return json.dumps(sorties_geojson(routes, choice), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+def write_sorties_geojson(
+    routes: Sequence[GeoRoute], choice: dict[str, Any] | None = None, tags: Sequence[dict[str, int]] = ()
+) -> str:
+    doc = sorties_geojson(routes, choice, tags)
+    return json.dumps(doc, indent=2, allow_nan=False, ensure_ascii=False) + "\n"

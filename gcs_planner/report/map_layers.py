@@ -287,14 +287,20 @@ def _mission_layers(mission: Mission, title: str) -> tuple[dict[str, Any], list[
 
 
 def sorties_map(
-    planned: Planned, routes: Sequence[GeoRoute], mission: Mission, title: str, key: str = "sortie"
+    planned: Planned,
+    routes: Sequence[GeoRoute],
+    mission: Mission,
+    title: str,
+    key: str = "sortie",
+    groups: Sequence[str] = (),
 ) -> MapData:
     """`gcs-plan plan` with sorties (or vehicles: `key`): one view, each sortie a route segment of
     its own colour group; the fence is the first sortie's."""
     view = plan_view(planned.plan, planned.route, "plan", _plan_label(planned.plan))
     index = {name: i for i, name in enumerate(planned.plan.scene.names)}
     view["route"] = [
-        {"group": f"{key} {k}", "latlon": [list(p) for p in r.path]} for k, r in enumerate(routes, 1)
+        {"group": groups[k - 1] if groups else f"{key} {k}", "latlon": [list(p) for p in r.path]}
+        for k, r in enumerate(routes, 1)
     ]
     view["order"] = [index[v.name] for r in routes for v in sorted(r.visits, key=lambda v: v.order)]
     return _page(

@@ -111,11 +111,11 @@ def plot_route(plan, path: Path, title: str = "") -> None:
     save(_route_figure(plan, title), path)
 
 
-def route_png(plan, title: str = "", sorties: Sequence[Any] = ()) -> bytes:
-    return png(_route_figure(plan, title, sorties))
+def route_png(plan, title: str = "", sorties: Sequence[Any] = (), labels: Sequence[str] = ()) -> bytes:
+    return png(_route_figure(plan, title, sorties, labels))
 
 
-def _route_figure(plan, title: str = "", sorties: Sequence[Any] = ()) -> Figure:
+def _route_figure(plan, title: str = "", sorties: Sequence[Any] = (), labels: Sequence[str] = ()) -> Figure:
     """The paper's Fig. 12 / 15 view: straight-line RP route dotted, final route solid, visit order.
     `sorties` (Plans, one per battery): each drawn in its own colour instead of the one route."""
     from matplotlib.patches import Circle

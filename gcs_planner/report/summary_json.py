@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from gcs_planner.mission.fleet import FleetMissions
 from gcs_planner.mission.flight_profile import flight_profile
 from gcs_planner.mission.items import Mission
 from gcs_planner.mission.sorties import SortieMissions
@@ -96,4 +97,41 @@ def sorties_entry(sm: SortieMissions) -> dict[str, Any]:
         ],
         "total_flight_time_s": round(sum(sm.times_s), 1),
         "flight_time_model": "arm to disarm, the dialect's default parameters",
+    }
+
+
+def fleet_entry(fm: FleetMissions) -> dict[str, Any]:
+    """summary.json's fleet figures: each vehicle's checkpoints, path and time, the makespan and
+    how the vehicles are kept apart."""
+    vehicles = []
+    for v, (routes, lengths, secs) in enumerate(zip(fm.routes, fm.lengths_m, fm.times_s, strict=True), 1):
+        names = [[x.name for x in sorted(r.visits, key=lambda x: x.order)] for r in routes]
+        entry: dict[str, Any] = {
+            "vehicle": v,
+            "checkpoints": [n for ns in names for n in ns],
+            "path_length_m": round(sum(lengths), 3),
+            "flight_time_s": round(sum(secs), 1),
+            "altitude_m": fm.deconfliction.altitudes_m[v - 1],
+            "takeoff_at_s": round(fm.deconfliction.takeoff_at_s[v - 1], 1),
+        }
+        if fm.endurance_s is not None:
+            entry["sorties"] = [
+                {
+                    "sortie": k,
+                    "checkpoints": ns,
+                    "path_length_m": round(length, 3),
+                    "flight_time_s": round(t, 1),
+                }
+                for k, (ns, length, t) in enumerate(zip(names, lengths, secs, strict=True), 1)
+            ]
+        vehicles.append(entry)
+    return {
+        "vehicles": vehicles,
+        "makespan_s": round(fm.makespan_s, 1),
+        "deconfliction": fm.deconfliction.as_dict(),
+        **(
+            {"endurance_s": fm.endurance_s, "reserve_pct": fm.reserve_pct}
+            if fm.endurance_s is not None
+            else {}
+        ),
     }

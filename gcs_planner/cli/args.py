@@ -95,7 +95,7 @@ def mission_options(
         raise OptionError(f"mission option: {exc}") from None
 
 
-def plan_from_args(field: Path, args: dict[str, Any], only: list[str] | None = None):
+def plan_from_args(field: Path, args: dict[str, Any], only: list[str] | None = None, start: Any = None):
     """Plan a field from a command's planning options (its `locals()`): one path for plan, export,
     upload; `only`: plan these checkpoints of the field (resume)."""
     from gcs_planner.plan.pipeline import plan_field
@@ -105,6 +105,7 @@ def plan_from_args(field: Path, args: dict[str, Any], only: list[str] | None = N
         field,
         options,
         only=only,
+        start=start,
         fix=args["fix"],
         pick=args["pick"],
         max_coverage_loss=args["max_coverage_loss"],

@@ -155,11 +155,41 @@ def resume(
         return
     if opts["output"] is None:
         opts["output"] = record.parent / f"{record.name}-resume"
-    fly_source(done.field, opts, only=left, resumes=done.link())
+    home = _vehicle_home(done.field, opts) if opts["connect"] is not None else None
+    fly_source(done.field, opts, only=left, resumes=done.link(), home=home)
+
+
+RESUME_HOME_SAME_M = 0.5  # a vehicle home this close to the start is the start
+
+
+def _vehicle_home(field: Path, opts: dict[str, Any]) -> tuple[float, float, float] | None:
+    """Where the vehicle stands now, when that is not the field's start: the rest is planned
+    from there (the vehicle may have come down elsewhere for its battery change)."""
+    import asyncio
+
+    from gcs_planner.field.geojson import load_field
+    from gcs_planner.vehicle.home_check import distance_m
+    from gcs_planner.vehicle.resume import vehicle_home
+
+    home = asyncio.run(
+        vehicle_home(
+            opts["connect"], opts["connect_timeout_s"], opts["ready_timeout_s"], opts["autopilot"], typer.echo
+        )
+    )
+    start = load_field(field).start
+    off = distance_m(start.lat, start.lon, home[0], home[1])
+    if off <= RESUME_HOME_SAME_M:
+        return None
+    typer.echo(f"the vehicle's home is {off:.1f} m from the field's start: planning from the vehicle's home")
+    return home
 
 
 def fly_source(
-    source: Path, opts: dict[str, Any], only: list[str] | None = None, resumes: Any = None
+    source: Path,
+    opts: dict[str, Any],
+    only: list[str] | None = None,
+    resumes: Any = None,
+    home: tuple[float, float, float] | None = None,
 ) -> None:
     """`upload` (and `resume`, over the checkpoints `only`): checks, plan, then the flight sequence."""
     connect, sitl, output, start = (
@@ -234,7 +264,7 @@ def fly_source(
     if suffix in (".geojson", ".json"):
         job.mission_options = mission_options
         typer.echo(f"planning {source} ...")
-        planned = plan_from_args(source, opts, only=only)
+        planned = plan_from_args(source, opts, only=only, start=home)
         echo_warnings(planned.warnings)
         job.route = planned.route
         job.plan_summary = summarize(planned, len(planned.route.path))

@@ -50,15 +50,19 @@ def plan_field(
     sweep_weight: bool = True,
     strict: bool = False,
     only: Collection[str] | None = None,
+    start: tuple[float, float, float] | None = None,
     **overrides: float | None,
 ) -> Planned:
     """Validate, project, rasterise, plan (picking from the CP front), convert back and re-check.
     `only`: plan these checkpoints of the field and no other (a resumed flight); the safety check
-    then expects exactly them."""
+    then expects exactly them. `start`: (lat, lon, AMSL m) to fly from instead of the field's
+    start (a resumed flight from where the vehicle stands)."""
     t0 = time.perf_counter()
     fld = load_field(path, fix=fix)
     if only is not None:
         fld = _only(fld, only)
+    if start is not None:
+        fld = replace(fld, start=replace(fld.start, lat=start[0], lon=start[1]), start_amsl_m=start[2])
     mission = fld.mission.overridden(**overrides)
     scene = build_scene(fld, mission)
     grid = build_grid(scene)

@@ -81,3 +81,15 @@ def _field_of(upload: dict[str, Any], record: Path) -> Path:
     if not path.is_file():
         raise OptionError(f"{record}: the field it flew, {name}, is not found from here; pass --field FIELD")
     return path
+
+
+async def vehicle_home(
+    url: str, connect_timeout_s: float, ready_timeout_s: float, forced: str | None, echo: Any
+) -> tuple[float, float, float]:
+    """Where the vehicle stands now (its home: lat, lon, AMSL m), to plan the rest from there."""
+    from gcs_planner.vehicle.connect import connect, setup_rates, wait_ready
+
+    async with connect(url, connect_timeout_s, forced, warn=echo) as v:  # type: ignore[arg-type]
+        await setup_rates(v)
+        ready = await wait_ready(v, ready_timeout_s, echo)
+        return ready.home_lat, ready.home_lon, ready.home_amsl_m

@@ -61,3 +61,47 @@ def test_a_directory_that_is_no_record_is_one_line(tmp_path: Path) -> None:
     assert (
         res.stderr.strip() == f"error: {tmp_path}: no upload.json here or in sortie-<k>/: not a flight record"
     )
+
+
+def test_resume_plans_from_where_the_vehicle_stands(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The vehicle came down 36 m from the start for its battery change: the rest is planned from
+    its home, round the wall, and flown."""
+    import numpy as np
+
+    from gcs_planner.field.frame import Frame
+    from gcs_planner.field.geojson import load_field
+    from sitl import SimConfig, SimVehicle
+    from tests.vehicle.test_upload_sim import free_port
+
+    stores_like_the_real_stacks(monkeypatch)
+    field = tmp_path / "wall.geojson"
+    field.write_text(FIELD)
+    rec = tmp_path / "first"
+    rec.mkdir()
+    (rec / "upload.json").write_text(json.dumps({"field": str(field)}))
+    done = ["C1", "C2", "C3", "C4", "C5"]
+    cps = [{"name": n, "reached": n in done} for n in ALL]
+    (rec / "flight.json").write_text(json.dumps({"checkpoints": cps}))
+    fld = load_field(field)
+    lat, lon = Frame(fld.start.lat, fld.start.lon).latlon(np.array([[-20.0, -30.0]]))[0]
+    port = free_port()
+    sim = SimVehicle(
+        SimConfig(home=(float(lat), float(lon), 0.0), speedup=20, udp_target=("127.0.0.1", port))
+    )
+    sim.start()
+    try:
+        out = tmp_path / "second"
+        url = f"udpin://127.0.0.1:{port}"
+        res = CliRunner().invoke(
+            app, ["resume", str(rec), "--connect", url, "--start", "--no-live", "-o", str(out), *FAST]
+        )
+    finally:
+        sim.stop()
+    assert res.exit_code == 0, res.output[-3000:]
+    assert "m from the field's start: planning from the vehicle's home" in res.output
+    mission = read_plan((out / "mission.plan").read_text())
+    assert (round(mission.home_lat, 7), round(mission.home_lon, 7)) == (
+        round(float(lat), 7),
+        round(float(lon), 7),
+    )
+    assert sorted(reached(out)) == sorted(set(ALL) - set(done))

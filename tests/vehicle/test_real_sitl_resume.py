@@ -1,0 +1,87 @@
+"""Sorties and resume on real PX4 SIH (../shared/sitl; skipped where the build is absent).
+
+Resume: a flight is interrupted half way by Ctrl-C (the tool commands RTL and waits for the
+landing), `resume` plans what was not reached on a fresh SITL at the start and flies it: every
+checkpoint reached exactly once over the two flights. Sorties: two sorties flown one after the
+other on one SITL, each verified against what PX4 stores."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sitl import real
+from tests.cli.test_sorties_cli import FAST, FIELD
+
+ROOT = Path(__file__).resolve().parents[2]
+ALL = sorted(f"C{i}" for i in range(1, 10))
+pytestmark = pytest.mark.skipif(bool(real.available("px4")), reason=real.available("px4") or "")
+
+
+def gcs(*args: str) -> list[str]:
+    return [sys.executable, "-m", "gcs_planner", *args]
+
+
+def reached(record: Path) -> list[str]:
+    flight = json.loads((record / "flight.json").read_text())
+    return [c["name"] for c in flight["checkpoints"] if c["reached"]]
+
+
+def test_px4_interrupted_half_way_then_resumed_reaches_each_checkpoint_once(tmp_path: Path) -> None:
+    field = tmp_path / "wall.geojson"
+    field.write_text(FIELD)
+    first = tmp_path / "first"
+    proc = subprocess.Popen(
+        gcs("upload", str(field), "--sitl", "px4", "--no-live", "-o", str(first), *FAST),
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy(),
+    )  # fmt: skip
+    lines: list[str] = []
+    assert proc.stdout is not None
+    deadline = time.monotonic() + 600
+    for line in proc.stdout:
+        lines.append(line)
+        if any(f"checkpoints {k}/9" in line for k in (3, 4, 5, 6)):
+            proc.send_signal(signal.SIGINT)  # the operator's Ctrl-C: RTL
+            break
+        assert time.monotonic() < deadline, "".join(lines[-30:])
+    out, _ = proc.communicate(timeout=600)
+    lines.append(out)
+    text = "".join(lines)
+    assert proc.returncode == 130, text[-3000:]
+    done = reached(first)
+    assert 0 < len(done) < 9, text[-3000:]
+    second = tmp_path / "second"
+    res = subprocess.run(
+        gcs("resume", str(first), "--sitl", "px4", "--no-live", "-o", str(second), *FAST),
+        cwd=ROOT, capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-2000:]
+    again = reached(second)
+    assert sorted(done + again) == ALL
+    up = json.loads((second / "upload.json").read_text())
+    assert up["resumes"]["record"] == str(first.resolve())
+    assert up["verification"]["state"] == "verified"
+
+
+def test_px4_flies_two_sorties_one_after_the_other(tmp_path: Path) -> None:
+    field = tmp_path / "wall.geojson"
+    field.write_text(FIELD)
+    out = tmp_path / "rec"
+    args = ("--sitl", "px4", "--endurance-s", "310", "--yes", "--no-live", "-o", str(out), *FAST)
+    res = subprocess.run(
+        gcs("upload", str(field), *args), cwd=ROOT, capture_output=True, text=True, timeout=1200
+    )
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-2000:]
+    got: list[str] = []
+    for k in (1, 2):
+        up = json.loads((out / f"sortie-{k}" / "upload.json").read_text())
+        assert up["verification"]["state"] == "verified" and up["plan_summary"]["sortie"] == k
+        got += reached(out / f"sortie-{k}")
+    assert sorted(got) == ALL

@@ -12,7 +12,7 @@ import typer
 from gcs_planner.cli import checks
 from gcs_planner.cli.app import SITL_TARGETS, app, reports_errors
 from gcs_planner.cli.args import check_options, echo_warnings, mission_from_args, plan_from_args
-from gcs_planner.cli.options import FIELD_VALUES, MISSION_BUILD, PLANNING, SORTIES, _opt, with_options
+from gcs_planner.cli.options import FIELD_VALUES, FLEET, MISSION_BUILD, PLANNING, SORTIES, _opt, with_options
 from gcs_planner.errors import OptionError
 
 SourceArg = Annotated[
@@ -125,7 +125,7 @@ FLYING = (
 
 @app.command()
 @reports_errors
-@with_options(FLYING, PLANNING, MISSION_BUILD, SORTIES, FIELD_VALUES)
+@with_options(FLYING, PLANNING, MISSION_BUILD, SORTIES, FLEET, FIELD_VALUES)
 def upload(source: SourceArg, **opts: Any) -> None:
     """Upload a planned field (or a .plan/.waypoints) to a vehicle, verify it, and optionally fly it."""
     fly_source(source, opts)
@@ -234,6 +234,11 @@ def fly_source(
     dialect = autopilot or (sitl if sitl in ("px4", "ardupilot") else "px4")
     mission_options = mission_from_args(opts, dialect)
     check_options(opts)
+    if opts.get("vehicles", 1) > 1 and sitl != "bundled":
+        raise OptionError(
+            "--vehicles: upload flies a fleet on the bundled simulator only (--sitl); for real vehicles "
+            "plan it and upload each mission-v<k>.plan with its own --connect"
+        )
     if sortie is not None:
         checks.integer("--sortie", sortie, 1, 10_000)
         if opts["endurance_s"] is None:
@@ -274,6 +279,9 @@ def fly_source(
             f"path {p.length_m:.1f} m "
             f"in {planned.elapsed_s:.1f} s"
         )
+        if opts.get("vehicles", 1) > 1:
+            _fly_fleet(job, planned, mission_options, dialect, opts, sitl, autopilot)
+            return
         _plan_sorties(job, planned, mission_options, dialect, opts, sortie)
     elif suffix in (".plan", ".waypoints"):
         if opts["endurance_s"] is not None:
@@ -293,6 +301,52 @@ def fly_source(
         result = asyncio.run(run_upload(job))
     if result.exit_code:
         raise typer.Exit(result.exit_code)
+
+
+def _fly_fleet(
+    job: Any,
+    planned: Any,
+    mopts: Any,
+    dialect: str,
+    opts: dict[str, Any],
+    sitl: str | None,
+    forced: str | None,
+) -> None:
+    """upload --vehicles K --sitl: K bundled vehicles, each its route at its layer, flown at once
+    (each uploaded and verified on its own connection, started at its sequenced takeoff time)."""
+    import dataclasses
+
+    from gcs_planner.cli.args import fleet_from_args
+    from gcs_planner.cli.plan_commands import _echo_fleet
+    from gcs_planner.vehicle.fleet_upload import run_sitl_fleet
+
+    fm = fleet_from_args(planned, mopts, dialect, opts)
+    _echo_fleet(fm)
+    if any(len(rs) > 1 for rs in fm.routes):
+        raise OptionError(
+            "--vehicles with --endurance-s: a fleet's sorties are planned (plan, export), not flown yet"
+        )
+    jobs = []
+    for k, routes in enumerate(fm.routes, 1):
+
+        def echo(line: str, k: int = k) -> None:
+            typer.echo(f"[vehicle {k}] {line}")
+
+        summary = {**(job.plan_summary or {}), "vehicle": k, "vehicles": len(fm.routes)}
+        summary.update(
+            altitude_m=fm.deconfliction.altitudes_m[k - 1], takeoff_at_s=fm.deconfliction.takeoff_at_s[k - 1]
+        )
+        jobs.append(
+            dataclasses.replace(
+                job, route=routes[0], out_dir=job.out_dir / f"vehicle-{k}", echo=echo, live=False,
+                plan_summary=summary, map_page=_map_page(job.source, None), confirm=None,
+            )
+        )  # fmt: skip
+    typer.echo(f"record directory: {job.out_dir} (vehicle-<k>/)")
+    results = run_sitl_fleet(jobs, forced or "px4", list(fm.deconfliction.takeoff_at_s))
+    code = max(r.exit_code for r in results)
+    if code:
+        raise typer.Exit(code)
 
 
 def _confirm(question: str) -> bool:

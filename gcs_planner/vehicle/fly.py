@@ -24,6 +24,7 @@ import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from gcs_planner.errors import VehicleError
 from gcs_planner.vehicle.connect import MAV_RESULT_NAMES, Vehicle
@@ -348,6 +349,16 @@ async def _abort(
     display.event(detail)
 
 
+_FLYING: list[asyncio.Event] = []  # the stop events of the flights in progress
+_SAVED: dict[int, Any] = {}  # the signal handlers before the first of them
+
+
+def _stop_all() -> None:
+    """Ctrl-C (or SIGTERM) aborts every flight in progress, each with its --on-abort action."""
+    for event in _FLYING:
+        event.set()
+
+
 async def fly_mission(
     v: Vehicle, ref: FlightRef, opts: FlyOptions, display: Display, status: FlightStatus
 ) -> FlightLog:
@@ -358,10 +369,12 @@ async def fly_mission(
     w.start()
     stop = asyncio.Event()  # set by Ctrl-C
     loop = asyncio.get_running_loop()
-    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    for sig in previous:  # SIGTERM aborts like Ctrl-C: the vehicle is commanded, the report written
-        with contextlib.suppress(NotImplementedError, RuntimeError):
-            loop.add_signal_handler(sig, stop.set)
+    if not _FLYING:  # the first flight in progress takes the signals for all (a fleet flies several)
+        _SAVED.update({sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)})
+        for sig in _SAVED:  # SIGTERM aborts like Ctrl-C: the vehicle is commanded, the report written
+            with contextlib.suppress(NotImplementedError, RuntimeError):
+                loop.add_signal_handler(sig, _stop_all)
+    _FLYING.append(stop)
     display.start()
     o = w.log.outcome
     try:
@@ -399,10 +412,13 @@ async def fly_mission(
             await asyncio.sleep(0.1)
         await asyncio.sleep(0.3)  # let the last samples arrive
     finally:
-        for sig, handler in previous.items():
-            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError, TypeError):
-                loop.remove_signal_handler(sig)
-                signal.signal(sig, handler)  # asyncio leaves SIG_DFL behind, not the CLI's handler
+        _FLYING.remove(stop)
+        if not _FLYING:
+            for sig, handler in _SAVED.items():
+                with contextlib.suppress(NotImplementedError, RuntimeError, ValueError, TypeError):
+                    loop.remove_signal_handler(sig)
+                    signal.signal(sig, handler)  # asyncio leaves SIG_DFL behind, not the CLI's handler
+            _SAVED.clear()
         status.mode = w.mode()
         status.phase = "done"
         w.close_open_loss()

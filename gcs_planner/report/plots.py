@@ -131,7 +131,11 @@ def _route_figure(plan, title: str = "", sorties: Sequence[Any] = (), labels: Se
         colours = plt.get_cmap("tab10")
         for k, sub in enumerate(sorties):
             ax.plot(
-                sub.path[:, 0], sub.path[:, 1], color=colours(k % 10), linewidth=1.4, label=f"sortie {k + 1}"
+                sub.path[:, 0],
+                sub.path[:, 1],
+                color=colours(k % 10),
+                linewidth=1.4,
+                label=labels[k] if labels else f"sortie {k + 1}",
             )
             for j, i in enumerate(sub.order):
                 x, y = sub.visit_xy[i]

@@ -270,7 +270,13 @@ def export(
     if fm is not None:
         names = fm.file_names(output.stem, output.suffix)
         flat = [r for rs in fm.routes for r in rs]
-        written = export_sorties(flat, output, mopts, autopilot, names=names)
+        many = any(len(rs) > 1 for rs in fm.routes)
+        tags = [
+            {"vehicle": v, "sortie": s} if many else {"vehicle": v}
+            for v, rs in enumerate(fm.routes, 1)
+            for s in range(1, len(rs) + 1)
+        ]
+        written = export_sorties(flat, output, mopts, autopilot, names=names, tags=tags)
     elif sm is not None and sm.split is not None:
         written = export_sorties(sm.routes, output, mopts, autopilot)
     else:

@@ -64,6 +64,7 @@ def export_sorties(
     options: MissionOptions,
     autopilot: Dialect,
     names: Sequence[str] = (),
+    tags: Sequence[dict[str, int]] = (),
 ) -> list[Path]:
     """One file per sortie beside `path` (`sortie_paths`, or `names`: a fleet's X-v<k>.plan),
     written as one set: all or none."""
@@ -76,7 +77,7 @@ def export_sorties(
     if names and suffix != ".geojson":
         targets = [path.with_name(n) for n in names]
     if suffix == ".geojson":
-        texts = [write_sorties_geojson(routes)]
+        texts = [write_sorties_geojson(routes, tags=tags)]
     else:
         texts = [writer(r, options, autopilot) for r in routes]
     write_set(path.parent, {p.name: t for p, t in zip(targets, texts, strict=True)})

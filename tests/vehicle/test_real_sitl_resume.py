@@ -18,10 +18,14 @@ from pathlib import Path
 import pytest
 
 from sitl import real
-from tests.cli.test_sorties_cli import FAST, FIELD
+from tests.cli.test_sorties_cli import FAST, FIELD, POINTS
+from tests.kit.fieldkit import field_text, rect
 
 ROOT = Path(__file__).resolve().parents[2]
 ALL = sorted(f"C{i}" for i in range(1, 10))
+# no obstacle: the operator's RTL flies straight home, and through the wall of FIELD PX4's
+# exclusion fence stops it (Geofence failsafe: it never lands), a limit of RTL, not of resume
+OPEN = field_text(POINTS, boundary=rect(-40, -60, 260, 220), mission={"speed_m_s": 5, "altitude_m": 20})
 pytestmark = pytest.mark.skipif(bool(real.available("px4")), reason=real.available("px4") or "")
 
 
@@ -35,8 +39,8 @@ def reached(record: Path) -> list[str]:
 
 
 def test_px4_interrupted_half_way_then_resumed_reaches_each_checkpoint_once(tmp_path: Path) -> None:
-    field = tmp_path / "wall.geojson"
-    field.write_text(FIELD)
+    field = tmp_path / "open.geojson"
+    field.write_text(OPEN)
     first = tmp_path / "first"
     proc = subprocess.Popen(
         gcs("upload", str(field), "--sitl", "px4", "--no-live", "-o", str(first), *FAST),
@@ -51,7 +55,12 @@ def test_px4_interrupted_half_way_then_resumed_reaches_each_checkpoint_once(tmp_
             proc.send_signal(signal.SIGINT)  # the operator's Ctrl-C: RTL
             break
         assert time.monotonic() < deadline, "".join(lines[-30:])
-    out, _ = proc.communicate(timeout=600)
+    try:
+        out, _ = proc.communicate(timeout=600)
+    except subprocess.TimeoutExpired:
+        proc.terminate()  # the tool stops its SITL by PID on SIGTERM
+        out, _ = proc.communicate(timeout=120)
+        raise AssertionError("".join(lines[-40:]) + out[-3000:]) from None
     lines.append(out)
     text = "".join(lines)
     assert proc.returncode == 130, text[-3000:]

@@ -26,6 +26,10 @@ def check_options(opts: dict[str, Any]) -> None:
 
     if "seed" in opts:
         checks.planning(opts)
+    if "endurance_s" in opts:
+        checks.sorties(opts)
+    if "vehicles" in opts:
+        checks.fleet(opts)
     MissionParams().overridden(**mission_values(opts))
 
 
@@ -91,14 +95,17 @@ def mission_options(
         raise OptionError(f"mission option: {exc}") from None
 
 
-def plan_from_args(field: Path, args: dict[str, Any]):
-    """Plan a field from a command's planning options (its `locals()`): one path for plan, export, upload."""
+def plan_from_args(field: Path, args: dict[str, Any], only: list[str] | None = None, start: Any = None):
+    """Plan a field from a command's planning options (its `locals()`): one path for plan, export,
+    upload; `only`: plan these checkpoints of the field (resume)."""
     from gcs_planner.plan.pipeline import plan_field
 
     options = plan_options(args)
     return plan_field(
         field,
         options,
+        only=only,
+        start=start,
         fix=args["fix"],
         pick=args["pick"],
         max_coverage_loss=args["max_coverage_loss"],
@@ -126,4 +133,37 @@ def mission_from_args(args: dict[str, Any], autopilot: str):
         args["gimbal_pitch_deg"],
         args["fence"],
         autopilot,
+    )
+
+
+def fleet_from_args(planned, mopts, autopilot: str, opts: dict[str, Any]):
+    """The fleet's missions when --vehicles is above 1 (else None)."""
+    if opts.get("vehicles", 1) <= 1:
+        return None
+    from gcs_planner.mission.fleet import plan_fleet_missions
+
+    return plan_fleet_missions(
+        planned,
+        mopts,
+        autopilot,  # type: ignore[arg-type]
+        opts["vehicles"],
+        opts["endurance_s"],
+        opts["reserve_pct"],
+        opts["path_planner"],
+    )
+
+
+def sorties_from_args(planned, mopts, autopilot: str, opts: dict[str, Any]):
+    """The sortie missions when --endurance-s is given (else None): one mission when it all fits."""
+    if opts.get("endurance_s") is None:
+        return None
+    from gcs_planner.mission.sorties import plan_sortie_missions
+
+    return plan_sortie_missions(
+        planned,
+        mopts,
+        autopilot,  # type: ignore[arg-type]
+        opts["endurance_s"],
+        opts["reserve_pct"],
+        opts["path_planner"],
     )

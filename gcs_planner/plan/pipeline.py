@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Collection
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -11,6 +12,7 @@ import numpy as np
 
 from gcs_planner.coverage.pareto import Candidate, choose, default_radii
 from gcs_planner.coverage.screen import screen
+from gcs_planner.errors import FieldError
 from gcs_planner.field.geojson import Field, load_field
 from gcs_planner.field.grid import Grid, build_grid
 from gcs_planner.field.nodes import tour_nodes
@@ -36,6 +38,7 @@ class Planned:
     elapsed_s: float
     uncoverable: tuple[str, ...] = ()  # checkpoints no photo can cover: not flown, reported
     warnings: tuple[str, ...] = ()  # what `validate` would warn about this field, in its words
+    cache: PlanCache | None = None  # the legs and distance fields planned: sorties reuse them
 
 
 def plan_field(
@@ -46,11 +49,20 @@ def plan_field(
     max_coverage_loss: float | None = None,
     sweep_weight: bool = True,
     strict: bool = False,
+    only: Collection[str] | None = None,
+    start: tuple[float, float, float] | None = None,
     **overrides: float | None,
 ) -> Planned:
-    """Validate, project, rasterise, plan (picking from the CP front), convert back and re-check."""
+    """Validate, project, rasterise, plan (picking from the CP front), convert back and re-check.
+    `only`: plan these checkpoints of the field and no other (a resumed flight); the safety check
+    then expects exactly them. `start`: (lat, lon, AMSL m) to fly from instead of the field's
+    start (a resumed flight from where the vehicle stands)."""
     t0 = time.perf_counter()
     fld = load_field(path, fix=fix)
+    if only is not None:
+        fld = _only(fld, only)
+    if start is not None:
+        fld = replace(fld, start=replace(fld.start, lat=start[0], lon=start[1]), start_amsl_m=start[2])
     mission = fld.mission.overridden(**overrides)
     scene = build_scene(fld, mission)
     grid = planner_grid(scene, options.path_planner)
@@ -69,6 +81,7 @@ def plan_field(
         elapsed_s=time.perf_counter() - t0,
         uncoverable=tuple(c.name for c in dropped),
         warnings=fld.warnings + tuple(notes),
+        cache=cache,
     )
 
 
@@ -76,6 +89,16 @@ def planner_grid(scene: Scene, planner: str) -> Grid | None:
     """The occupancy grid when the Path Planner needs one (the grid planner; the visibility planner
     and its Coverage Planner work on the exact geometry)."""
     return build_grid(scene) if planner == "grid" else None
+
+
+def _only(fld: Field, names: Collection[str]) -> Field:
+    wanted = set(names)
+    unknown = sorted(wanted - {c.name for c in fld.checkpoints})
+    if unknown:
+        raise FieldError([f"checkpoint {n!r} is not in the field" for n in unknown])
+    if not wanted:
+        raise FieldError(["no checkpoint left to plan"])
+    return replace(fld, checkpoints=tuple(c for c in fld.checkpoints if c.name in wanted))
 
 
 def _plan_with_pick(

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -117,12 +120,13 @@ def plot_route(plan, path: Path, title: str = "") -> None:
     save(_route_figure(plan, title), path)
 
 
-def route_png(plan, title: str = "") -> bytes:
-    return png(_route_figure(plan, title))
+def route_png(plan, title: str = "", sorties: Sequence[Any] = (), labels: Sequence[str] = ()) -> bytes:
+    return png(_route_figure(plan, title, sorties, labels))
 
 
-def _route_figure(plan, title: str = "") -> Figure:
-    """The paper's Fig. 12 / 15 view: straight-line RP route dotted, final route solid, visit order."""
+def _route_figure(plan, title: str = "", sorties: Sequence[Any] = (), labels: Sequence[str] = ()) -> Figure:
+    """The paper's Fig. 12 / 15 view: straight-line RP route dotted, final route solid, visit order.
+    `sorties` (Plans, one per battery): each drawn in its own colour instead of the one route."""
     from matplotlib.patches import Circle
 
     scene = plan.scene
@@ -132,12 +136,29 @@ def _route_figure(plan, title: str = "") -> Figure:
     ax.plot(
         nodes[:, 0], nodes[:, 1], linestyle=":", color="grey", linewidth=1.0, label="RP only (straight lines)"
     )
-    ax.plot(plan.path[:, 0], plan.path[:, 1], color="tab:blue", linewidth=1.4, label="RP + PP + CP")
-    for k, i in enumerate(plan.order if len(plan.order) <= LABEL_MAX else []):
-        x, y = plan.visit_xy[i]
-        ax.annotate(
-            f"{k + 1}:{scene.names[i]}", (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6
-        )
+    if sorties:
+        colours = matplotlib.colormaps["tab10"]
+        for k, sub in enumerate(sorties):
+            ax.plot(
+                sub.path[:, 0],
+                sub.path[:, 1],
+                color=colours(k % 10),
+                linewidth=1.4,
+                label=labels[k] if labels else f"sortie {k + 1}",
+            )
+            for j, i in enumerate(sub.order if len(plan.order) <= LABEL_MAX else []):
+                x, y = sub.visit_xy[i]
+                ax.annotate(
+                    f"{k + 1}.{j + 1}:{sub.scene.names[i]}", (x, y), textcoords="offset points",
+                    xytext=(3, 3), fontsize=6,
+                )  # fmt: skip
+    else:
+        ax.plot(plan.path[:, 0], plan.path[:, 1], color="tab:blue", linewidth=1.4, label="RP + PP + CP")
+        for k, i in enumerate(plan.order if len(plan.order) <= LABEL_MAX else []):
+            x, y = plan.visit_xy[i]
+            ax.annotate(
+                f"{k + 1}:{scene.names[i]}", (x, y), textcoords="offset points", xytext=(3, 3), fontsize=6
+            )
     for i in np.flatnonzero(plan.relocated):
         px, py = scene.points[i]
         ax.add_patch(

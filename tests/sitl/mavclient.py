@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
-os.environ.setdefault("MAVLINK20", "1")  # mission_type etc. are MAVLink 2 extensions
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
@@ -115,6 +114,12 @@ class Client:
         alive: Callable[[], bool] | None = None,
     ) -> None:
         deadline = time.monotonic() + timeout_s
+        # mission_type etc. are MAVLink 2 extensions. Switched here, with the dialect, as
+        # pymavlink itself switches on the first MAVLink 2 packet: setting only the variable (at
+        # import, during collection) left mavutil on the 1.0 dialect while mavwp asked the
+        # variable, and broke every later pymavlink waypoint-file read in the same run.
+        os.environ["MAVLINK20"] = "1"
+        mavutil.set_dialect("ardupilotmega")
         while True:
             try:
                 self.conn = mavutil.mavlink_connection(

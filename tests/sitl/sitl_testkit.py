@@ -48,10 +48,16 @@ class Gcs:
     def heartbeat(self) -> None:
         self.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
-    def command(self, cmd: int, *params: float, timeout: float = 3.0):
+    def command(self, cmd: int, *params: float, timeout: float = 3.0, attempts: int = 3):
+        """COMMAND_LONG, re-sent (confirmation + 1) when no ACK comes, as ground stations do: at
+        speed-up 20 PX4's unasked streams can overflow this client's socket on a loaded machine."""
         p = [*params, *([0.0] * (7 - len(params)))]
-        self.mav.command_long_send(1, 1, cmd, 0, *p)
-        return self.recv("COMMAND_ACK", timeout, cond=lambda m: m.command == cmd)
+        for confirmation in range(attempts):
+            self.mav.command_long_send(1, 1, cmd, confirmation, *p)
+            ack = self.recv("COMMAND_ACK", timeout, cond=lambda m: m.command == cmd)
+            if ack is not None:
+                return ack
+        return None
 
     def close(self) -> None:
         self.conn.close()

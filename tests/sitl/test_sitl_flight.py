@@ -176,7 +176,9 @@ def test_link_drop_silences_both_directions_then_resumes(sim):
     time.sleep(max(0.0, 0.85 - v.link.elapsed()))
     gcs.drain(0.1)
     assert gcs.drain(1.2) == []  # nothing gets through during the blackout
-    ack_during = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=0.2)
+    ack_during = gcs.command(
+        mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=0.2, attempts=1
+    )
     assert ack_during is None
     assert gcs.recv("HEARTBEAT", 3.0) is not None
     assert v.link.stats.dropped_in >= 1

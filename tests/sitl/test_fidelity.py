@@ -61,7 +61,8 @@ KNOWN: dict[str, dict[str, Any]] = {
         },
         "cap_hz": 2.0,
         # After landing from an RTL the real PX4 went back to AUTO.LOITER in 2 runs of 3 and to
-        # AUTO.MISSION in 1 (FACTS section 4); the bundled one always goes to AUTO.LOITER.
+        # AUTO.MISSION in 1 (FACTS section 4; its MISSION_CURRENT then ends with mission_mode 1);
+        # the bundled one always goes to AUTO.LOITER.
         "after_landing_modes": {"AUTO.LOITER", "AUTO.MISSION"},
         # On a busy machine this UDP client misses some of the real PX4's STATUSTEXTs when several
         # come at once (seen: "Armed by external command", "Executing Mission", "Climb to 5.0
@@ -617,8 +618,18 @@ def _phases(modes: list[tuple[str, bool, int]], times: list[float]) -> list[tupl
 
 def _compare_flight(kind: str, real_f: dict[str, Any], sim_f: dict[str, Any]) -> None:
     assert real_f["landed"] and sim_f["landed"], (real_f, sim_f)
-    for key in ("acks", "reached", "landed_states", "mission_current"):
+    for key in ("acks", "reached", "landed_states"):
         assert sim_f[key] == real_f[key], f"{key}: sim {sim_f[key]} != real {real_f[key]}"
+    real_mc, sim_mc = real_f["mission_current"], sim_f["mission_current"]
+    if (
+        real_f["modes"][-1][0] == "AUTO.MISSION" != sim_f["modes"][-1][0]
+        and real_mc
+        and real_mc[-1][1:] == (mav.MISSION_STATE_COMPLETE, 1)
+    ):
+        # The real PX4 landed back in AUTO.MISSION (KNOWN after_landing_modes): in mission mode
+        # its last MISSION_CURRENT says mission_mode 1.
+        real_mc = real_mc[:-1]
+    assert sim_mc == real_mc, f"mission_current: sim {sim_mc} != real {real_f['mission_current']}"
     same = KNOWN[kind]["same_moment"]
     sim_t, real_t, logged = (
         _canonical(f[k], same) for f, k in ((sim_f, "texts"), (real_f, "texts"), (real_f, "logged_texts"))

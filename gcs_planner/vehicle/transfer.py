@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from gcs_planner.errors import VehicleError
 from gcs_planner.mission import Mission, MissionItem, mission_items_fence, mission_items_rally
+from gcs_planner.mission.items import MISSION_TYPE_RALLY
 from gcs_planner.vehicle.connect import Vehicle
 from gcs_planner.vehicle.stored import COMPARED, differences
 
@@ -72,7 +74,8 @@ def to_mavsdk(items: Sequence[MissionItem]) -> list[Any]:
 
 
 async def clear_all(v: Vehicle) -> bool:
-    """Clear mission, fence and rally on the vehicle; True if the vehicle acknowledged."""
+    """Clear mission, fence and rally on the vehicle; True if the vehicle acknowledged the
+    mission's clear (the one that matters: nothing is flown)."""
     ok = True
     try:
         await asyncio.wait_for(v.mission.clear_mission(), 10)
@@ -81,7 +84,29 @@ async def clear_all(v: Vehicle) -> bool:
     # not every autopilot clears the fence separately; the mission is what matters
     with contextlib.suppress(Exception):
         await asyncio.wait_for(v.geofence.clear_geofence(), 10)
+    with contextlib.suppress(Exception):  # rally points steer an RTL: none may stay from a failed transfer
+        await asyncio.wait_for(_clear_rally(v), 10)
     return ok
+
+
+async def _clear_rally(v: Vehicle) -> None:
+    """MISSION_CLEAR_ALL for the rally type (MAVSDK's mission_raw clears only the mission), sent
+    only when the vehicle holds rally points or cannot say."""
+    with contextlib.suppress(Exception):
+        if not await asyncio.wait_for(v.mission.download_rallypoints(), 10):
+            return
+    from mavsdk.asyncio.plugins.mavlink_direct import MavlinkMessage
+
+    fields = {"target_system": v.sysid, "target_component": 1, "mission_type": MISSION_TYPE_RALLY}
+    msg = MavlinkMessage(
+        message_name="MISSION_CLEAR_ALL",
+        system_id=245,
+        component_id=190,
+        target_system_id=v.sysid,
+        target_component_id=1,
+        fields_json=json.dumps(fields),
+    )
+    await v.direct.send_message(msg)
 
 
 def _result_name(exc: BaseException) -> str:

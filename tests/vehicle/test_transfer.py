@@ -1,0 +1,129 @@
+"""Upload + read-back against a fake vehicle: one corruption per compared field and per mission
+type (mission, fence, rally), on both dialects, each failing the verification and ending with the
+vehicle cleared; Ctrl-C during the upload clears it too and commands no mode.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import math
+import os
+import signal
+
+import pytest
+from fakevehicle import FIELDS, FakeVehicle
+from missionkit import sample_route
+
+from gcs_planner.mission import MissionOptions, build_mission
+from gcs_planner.mission.items import RallyPoint
+from gcs_planner.vehicle.transfer import UploadFailed, upload_and_verify, verify_held
+
+KINDS = {0: "mission", 1: "fence", 2: "rally"}
+
+
+def mission(dialect: str):
+    m = build_mission(sample_route(), MissionOptions(), dialect)  # type: ignore[arg-type]
+    assert m.fence and any(not z.inclusion for z in m.fence)
+    return dataclasses.replace(m, rally=(RallyPoint(m.home_lat + 1e-4, m.home_lon, 20.0), RallyPoint(
+        m.home_lat, m.home_lon + 1e-4, 25.0)))  # fmt: skip
+
+
+def run(coro):
+    return asyncio.run(asyncio.wait_for(coro, 30))
+
+
+def held(v: FakeVehicle) -> dict[str, int]:
+    return {KINDS[t]: len(items) for t, items in v.mission.store.items()}
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_a_clean_transfer_verifies(dialect: str) -> None:
+    v = FakeVehicle(dialect)
+    m = mission(dialect)
+    ver = run(upload_and_verify(v, m, lambda _s: None))  # type: ignore[arg-type]
+    assert ver.ok and ver.mismatches == [] and not ver.cleared
+    assert held(v) == {"mission": len(m.items), "fence": ver.fence_items, "rally": 2}
+    assert ver.rally_items == 2 and ver.fence_items > 4
+    assert run(verify_held(v, m, lambda _s: None)) == []  # type: ignore[arg-type]
+
+
+def corrupted(value: float | int, name: str) -> float | int:
+    if name in ("param1", "param2", "param3", "param4", "z"):
+        return float(value) + 1.0 if math.isfinite(float(value)) else 1.0
+    return int(value) + 1
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+@pytest.mark.parametrize("mtype", [0, 1, 2])
+@pytest.mark.parametrize("name", FIELDS)
+def test_one_corrupted_field_fails_and_clears(dialect: str, mtype: int, name: str) -> None:
+    v = FakeVehicle(dialect)
+    m = mission(dialect)
+    k = 1  # not ArduCopter's home slot (seq 0 of the mission), which the vehicle owns
+
+    def corrupt(t: int, got: list) -> None:
+        if t == mtype:
+            setattr(got[k], name, corrupted(getattr(got[k], name), name))
+
+    v.mission.corrupt = corrupt
+    log: list[str] = []
+    with pytest.raises(UploadFailed) as err:
+        run(upload_and_verify(v, m, log.append))  # type: ignore[arg-type]
+    ver = err.value.verification
+    assert not ver.ok and ver.cleared
+    assert ver.mismatches and ver.mismatches[0].startswith(f"{KINDS[mtype]} item {k}: {name}"), ver.mismatches
+    assert str(err.value).startswith(f"verification failed: {KINDS[mtype]} item {k}: {name}")
+    assert str(err.value).endswith("the vehicle's mission was cleared")
+    assert held(v) == {"mission": 0, "fence": 0, "rally": 0}, v.mission.calls
+    assert (
+        "upload_mission" in v.mission.calls and v.mission.calls.count("clear_mission") == 2
+    )  # before, after
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+@pytest.mark.parametrize("mtype", [0, 1, 2])
+def test_a_missing_or_extra_item_fails_and_clears(dialect: str, mtype: int) -> None:
+    for change in ("drop", "add"):
+        v = FakeVehicle(dialect)
+
+        def corrupt(t: int, got: list, change=change) -> None:
+            if t == mtype:
+                if change == "drop":
+                    got.pop()
+                else:
+                    got.append(got[-1])
+
+        v.mission.corrupt = corrupt
+        with pytest.raises(UploadFailed, match=f"verification failed: {KINDS[mtype]}: sent"):
+            run(upload_and_verify(v, mission(dialect), lambda _s: None))  # type: ignore[arg-type]
+        assert held(v) == {"mission": 0, "fence": 0, "rally": 0}
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_a_refused_step_clears(dialect: str) -> None:
+    for step in ("upload_geofence", "upload_rally_points", "download_geofence", "download_rallypoints"):
+        v = FakeVehicle(dialect)
+        v.mission.fail[step] = "DENIED"
+        with pytest.raises(UploadFailed, match="vehicle answered DENIED; the vehicle's mission was cleared"):
+            run(upload_and_verify(v, mission(dialect), lambda _s: None))  # type: ignore[arg-type]
+        assert held(v) == {"mission": 0, "fence": 0, "rally": 0}, (step, v.mission.calls)
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_ctrl_c_during_the_upload_clears_and_commands_no_mode(dialect: str) -> None:
+    """A real SIGINT while the fence upload hangs: asyncio.run cancels, the tool clears the
+    vehicle (the vehicle stands on the ground: no mode is commanded) and the interrupt goes on."""
+    v = FakeVehicle(dialect)
+    v.mission.hang.add("upload_geofence")
+
+    async def upload() -> None:
+        asyncio.get_running_loop().call_later(0.2, os.kill, os.getpid(), signal.SIGINT)
+        await upload_and_verify(v, mission(dialect), lambda _s: None)  # type: ignore[arg-type]
+
+    with pytest.raises(KeyboardInterrupt):
+        asyncio.run(upload())
+    assert held(v) == {"mission": 0, "fence": 0, "rally": 0}, v.mission.calls
+    after = v.mission.calls[v.mission.calls.index("upload_geofence") + 1 :]
+    assert after[:2] == ["clear_mission", "clear_geofence"], v.mission.calls
+    assert v.modes == [] and v.commands == []

@@ -40,6 +40,7 @@ MAV_CMD_MISSION_START = 300
 # abort action -> (PX4 (main, sub), ArduCopter mode). ArduCopter "hold" is BRAKE: its LOITER is
 # a pilot-throttle mode that descends with the sticks centred at minimum throttle (measured).
 ABORT_MODES = {"rtl": ((4, 5), 6), "land": ((4, 6), 9), "hold": ((4, 3), 17)}
+ARMED_SHOWN_S = 3.0  # wall s for the heartbeat to show an accepted arm (sent at 1 Hz)
 ARM_WORDS = ("arm", "prearm", "preflight", "denied", "fail", "not ready")
 
 
@@ -255,6 +256,9 @@ async def _arm(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> Non
     while True:
         res = await v.command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
         if res == 0:
+            # the ACK comes before the heartbeat that shows it armed (1 Hz): without this wait
+            # the start would take the vehicle for disarmed and arm (re-select the mode) again
+            await _wait(lambda: w.armed, ARMED_SHOWN_S)
             return
         result = MAV_RESULT_NAMES.get(res, "no ACK")
         reason = w.arm_reason() or result

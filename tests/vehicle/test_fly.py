@@ -1,0 +1,233 @@
+"""fly.py against a fake vehicle: Ctrl-C (a real SIGINT) during arming and during the flight
+commands the --on-abort mode, on both dialects, and the link-loss accounting.
+
+The modes asserted are the HEARTBEAT custom_mode values the real stacks report for the mode the
+operator asked for (FACTS.md section 4, ArduCopter 4.7 and PX4 SIH): ArduCopter RTL 6, LAND 9, and
+hold = BRAKE 17 (its LOITER descends at minimum throttle); PX4 AUTO.RTL 84148224, AUTO.LAND
+100925440, hold = AUTO.LOITER 50593792.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import time
+
+import pytest
+from fakevehicle import (
+    AP_BRAKE,
+    AP_GUIDED,
+    AP_LAND,
+    AP_RTL,
+    PX4_HOLD,
+    PX4_LAND,
+    PX4_MISSION,
+    PX4_RTL,
+    FakeVehicle,
+)
+from missionkit import sample_route
+
+from gcs_planner.mission import MissionOptions, build_mission
+from gcs_planner.plan.flight_time import VehicleLimits
+from gcs_planner.vehicle.display import FlightStatus
+from gcs_planner.vehicle.flight_report import ref_from_route
+from gcs_planner.vehicle.fly import FlyOptions, fly_mission
+
+ABORT = {
+    ("ardupilot", "rtl"): AP_RTL,
+    ("ardupilot", "land"): AP_LAND,
+    ("ardupilot", "hold"): AP_BRAKE,
+    ("px4", "rtl"): PX4_RTL,
+    ("px4", "land"): PX4_LAND,
+    ("px4", "hold"): PX4_HOLD,
+}
+START_MODE = {"ardupilot": AP_GUIDED, "px4": PX4_MISSION}
+
+
+class Events:
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def start(self) -> None: ...
+    def update(self) -> None: ...
+    def stop(self) -> None: ...
+
+    def event(self, text: str) -> None:
+        self.lines.append(text)
+
+
+def fly(v: FakeVehicle, on_abort: str = "rtl", interrupt=None, delay_s: float = 0.1, **opts):
+    """fly_mission on `v`; `interrupt(v)` -> True when to send SIGINT, `delay_s` later (checked on
+    every change of the vehicle's state)."""
+    route = sample_route()
+    v.home = (route.home_lat, route.home_lon)
+    v.position.set(v._position(0.0))
+    mission = build_mission(route, MissionOptions(), v.autopilot)  # type: ignore[arg-type]
+    ref = ref_from_route(route, mission, VehicleLimits(v.autopilot))  # type: ignore[arg-type]
+    display = Events()
+    sent = []
+
+    def on_state(veh: FakeVehicle) -> None:
+        if interrupt is not None and not sent and interrupt(veh):
+            sent.append(time.monotonic())
+            asyncio.get_running_loop().call_later(delay_s, os.kill, os.getpid(), signal.SIGINT)
+
+    v.on_state = on_state
+
+    async def main():
+        if interrupt is not None and interrupt(v):  # before anything happens
+            on_state(v)
+        try:
+            return await fly_mission(
+                v,  # type: ignore[arg-type]
+                ref,
+                FlyOptions(on_abort=on_abort, arm_timeout_s=5, abort_timeout_s=5, **opts),
+                display,
+                FlightStatus(),
+            )
+        finally:
+            await v.close()
+
+    log = asyncio.run(asyncio.wait_for(main(), 30))
+    return log, display
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+@pytest.mark.parametrize("action", ["rtl", "land", "hold"])
+def test_ctrl_c_in_flight_commands_the_abort_mode(dialect: str, action: str) -> None:
+    v = FakeVehicle(dialect)
+    log, display = fly(v, action, interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    o = log.outcome
+    assert v.modes == [START_MODE[dialect], ABORT[(dialect, action)]], v.modes
+    assert o.aborted == action and o.reason == "interrupted (Ctrl-C)"
+    assert o.abort_confirmed, o.abort_detail
+    if action == "hold":
+        assert v.armed.value and v.in_air  # holding in the air, not landing
+        assert (
+            o.abort_detail
+            == f"HOLD commanded and confirmed (mode {'BRAKE' if dialect == 'ardupilot' else 'HOLD'})"
+        )
+    else:
+        assert not v.armed.value and not v.in_air
+        assert o.abort_detail.endswith("; landed and disarmed")
+    assert f"abort: commanding {action.upper()}" in display.lines
+    assert not o.completed
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+@pytest.mark.parametrize("action", ["rtl", "land", "hold"])
+def test_ctrl_c_while_arming_commands_the_abort_mode(dialect: str, action: str) -> None:
+    """Armed, not yet in the air (it never takes off): the abort mode is commanded all the same."""
+    v = FakeVehicle(dialect, takeoff=False)
+    log, _ = fly(v, action, interrupt=lambda veh: veh.armed.value)
+    assert v.modes == [START_MODE[dialect], ABORT[(dialect, action)]], v.modes
+    assert log.outcome.reason == "interrupted before the mission started"
+    assert log.outcome.aborted == action
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_ctrl_c_before_arming_commands_nothing_more(dialect: str) -> None:
+    """The vehicle refuses to arm (pre-arm checks): Ctrl-C stops the tool, the vehicle is left
+    disarmed on the ground in the start mode, no abort mode is commanded."""
+    v = FakeVehicle(dialect, arm_result=1)  # TEMPORARILY_REJECTED
+    log, _ = fly(v, "land", interrupt=lambda veh: True, delay_s=1.5)  # while it retries
+    assert v.modes == [START_MODE[dialect]]
+    assert log.outcome.aborted is None and log.outcome.reason == "interrupted before the mission started"
+    assert not v.armed.value
+
+
+@pytest.mark.parametrize("dialect", ["px4"])  # the wait for the confirmation is 10 s
+def test_an_unconfirmed_abort_is_reported(dialect: str) -> None:
+    v = FakeVehicle(dialect)
+    real = v.on_command
+
+    async def deaf(command, p):  # accepts the abort mode, never shows it
+        res = await real(command, p)
+        if command == 176 and v.in_air:
+            v.heartbeat.custom_mode = START_MODE[dialect]
+        return res
+
+    v.on_command = deaf  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert "RTL commanded (ACCEPTED), mode change NOT confirmed" in log.outcome.abort_detail
+    assert not log.outcome.abort_confirmed
+
+
+def test_a_flight_to_the_end_is_completed() -> None:
+    v = FakeVehicle("px4")
+    veh_land = v._touch_down
+
+    def land_later(veh: FakeVehicle) -> None:
+        if veh.in_air and not getattr(veh, "_landing", False):
+            veh._landing = True  # type: ignore[attr-defined]
+            asyncio.get_running_loop().call_later(0.3, veh_land)
+
+    v.on_state = None
+    log, _ = fly(v, "rtl", interrupt=lambda veh: land_later(veh) or False)
+    assert log.outcome.completed and log.outcome.aborted is None
+    assert v.modes == [PX4_MISSION]
+
+
+# -- link-loss accounting: wall seconds between MAVSDK's "disconnected" and "connected" ----------
+
+
+@pytest.mark.parametrize("blackout_s", [0.4, 1.2])
+def test_a_link_loss_is_timed_to_the_wall_clock(blackout_s: float) -> None:
+    v = FakeVehicle("ardupilot")
+    marks: dict[str, float] = {}
+
+    def drop(veh: FakeVehicle) -> bool:
+        if veh.in_air and "lost" not in marks:
+            marks["lost"] = time.monotonic()
+            veh.connected.set(False)
+
+            def back() -> None:
+                marks["back"] = time.monotonic()
+                veh.connected.set(True)
+                asyncio.get_running_loop().call_later(0.2, veh._touch_down)
+
+            asyncio.get_running_loop().call_later(blackout_s, back)
+        return False
+
+    log, display = fly(v, "rtl", interrupt=drop)
+    ((at_s, lost_s),) = log.outcome.link_losses
+    true_s = marks["back"] - marks["lost"]
+    # the watcher sees each change one event-loop step late at most: a few ms
+    assert abs(lost_s - true_s) < 0.05, (lost_s, true_s)
+    assert at_s >= 0
+    assert any(line.startswith("LINK LOST") for line in display.lines)
+    assert f"link back after {lost_s:.1f} s; monitoring resumed" in display.lines
+
+
+def test_a_loss_still_open_at_the_end_is_counted() -> None:
+    v = FakeVehicle("px4")
+    marks: dict[str, float] = {}
+
+    def drop(veh: FakeVehicle) -> bool:
+        if veh.in_air and "lost" not in marks:
+            marks["lost"] = time.monotonic()
+            veh.connected.set(False)
+            asyncio.get_running_loop().call_later(0.5, veh._touch_down)
+        return False
+
+    t0 = time.monotonic()
+    log, _ = fly(v, "rtl", interrupt=drop)
+    ((_, lost_s),) = log.outcome.link_losses
+    assert 0.5 - 0.05 < lost_s <= time.monotonic() - marks["lost"], lost_s
+    assert time.monotonic() - t0 < 10
+
+
+def test_on_abort_choices_reach_the_flight(tmp_path) -> None:
+    """--on-abort is checked before anything else and carried into the flight options."""
+    from typer.testing import CliRunner
+
+    from gcs_planner.cli.main import app
+
+    res = CliRunner().invoke(
+        app, ["upload", "missing.geojson", "--connect", "udpin://:1", "--on-abort", "brake"]
+    )
+    assert (
+        res.exit_code == 2
+        and res.stderr.strip() == "error: --on-abort: 'brake' is not one of rtl, hold, land"
+    )

@@ -381,8 +381,8 @@ def _check_names(checkpoints: list[Checkpoint], problems: list[str]) -> None:
         first = seen.setdefault(cp.name, cp)
         if first is not cp:
             problems.append(
-                f"feature {cp.feature}: duplicate checkpoint name {brief(cp.name)} (also feature "
-                f"{first.feature}); names identify checkpoints in every report: rename one"
+                f"feature {cp.feature} ({brief(cp.name)}): duplicate checkpoint name {brief(cp.name)} "
+                f"(also feature {first.feature}); names identify checkpoints in every report: rename one"
             )
 
 

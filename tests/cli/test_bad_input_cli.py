@@ -1,0 +1,165 @@
+"""Bad input through every command: one `error:` line naming the feature or the option, a
+non-zero exit, no traceback, nothing written. Field errors keep the "feature N ('name'): " prefix
+that says which feature of the file is wrong (N counts from 0 in `features`)."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from gcs_planner.cli.main import app
+
+LON0, LAT0, D = 101.5012, 2.8167, 0.0001
+
+
+def pt(role: str, dx: float, dy: float, name: str) -> dict:
+    return {"type": "Feature", "properties": {"role": role, "name": name},
+            "geometry": {"type": "Point", "coordinates": [LON0 + dx * D, LAT0 + dy * D]}}  # fmt: skip
+
+
+def square(x0: float, y0: float, s: float, name: str) -> dict:
+    ring = [
+        [LON0 + x * D, LAT0 + y * D]
+        for x, y in [(x0, y0), (x0 + s, y0), (x0 + s, y0 + s), (x0, y0 + s), (x0, y0)]
+    ]
+    return {"type": "Feature", "properties": {"role": "obstacle", "name": name},
+            "geometry": {"type": "Polygon", "coordinates": [ring]}}  # fmt: skip
+
+
+GOOD = {"type": "FeatureCollection", "features": [
+    pt("start", 0, 0, "home"), pt("checkpoint", 5, 5, "A"), pt("checkpoint", 8, 2, "B"),
+    square(3, 1, 1, "barn"),
+]}  # fmt: skip
+
+
+def broken(kind: str) -> tuple[dict, str]:
+    """(field, the whole expected error line)."""
+    doc = copy.deepcopy(GOOD)
+    f = doc["features"]
+    if kind == "swapped":
+        f[1]["geometry"]["coordinates"] = [LAT0, LON0]
+        return doc, (
+            f"error: feature 1 ('A'): latitude {LON0} outside [-90, 90] "
+            "(looks like [lat, lon]; GeoJSON order is [lon, lat])"
+        )
+    if kind == "role":
+        f[2]["properties"]["role"] = "tree"
+        return doc, (
+            "error: feature 2 ('B'): unknown role 'tree' (expected one of start, finish, checkpoint, "
+            "obstacle, boundary)"
+        )
+    if kind == "bowtie":
+        ring = f[3]["geometry"]["coordinates"][0]
+        ring[1], ring[2] = ring[2], ring[1]
+        return doc, "error: feature 3 ('barn'): "
+    if kind == "nan":
+        f[2]["geometry"]["coordinates"] = [LON0, float("nan")]
+        return doc, "error: feature 2 ('B'): "
+    if kind == "in_obstacle_start":
+        f[0]["geometry"]["coordinates"] = [LON0 + 3.5 * D, LAT0 + 1.5 * D]
+        return doc, "error: feature 0 ('home'): start is inside obstacle 'barn' (feature 3)"
+    raise AssertionError(kind)
+
+
+KINDS = ["swapped", "role", "bowtie", "nan", "in_obstacle_start"]
+COMMANDS = ["validate", "show", "plan", "export", "pareto", "upload"]
+
+
+def argv(command: str, field: Path, out: Path) -> list[str]:
+    if command == "validate":
+        return [command, str(field)]
+    if command == "show":
+        return [command, str(field), "-o", str(out / "field.png")]
+    if command == "export":
+        return [command, str(field), "-o", str(out / "m.plan")]
+    if command == "upload":
+        return [command, str(field), "--connect", "udpin://127.0.0.1:9", "-o", str(out / "rec")]
+    return [command, str(field), "-o", str(out / "dir")]
+
+
+def one_error(args: list[str], code: int = 2) -> str:
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == code, (res.exit_code, res.output)
+    assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
+    assert "Traceback" not in res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), lines
+    return lines[0]
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_bad_field_is_one_line_naming_the_feature(tmp_path: Path, command: str, kind: str) -> None:
+    doc, expected = broken(kind)
+    field = tmp_path / "field.geojson"
+    field.write_text(json.dumps(doc))  # NaN as JSON's NaN token
+    out = tmp_path / "out"
+    out.mkdir()
+    line = one_error(argv(command, field, out))
+    assert line.startswith(expected) if expected.endswith(": ") else line == expected, line
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_file_that_is_not_a_field(tmp_path: Path, command: str) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    for text, words in [
+        ("{", ": not JSON: "),
+        ('{"type": "Feature"}', "FeatureCollection"),
+        ("[1, 2]", ""),
+    ]:
+        field = tmp_path / "field.geojson"
+        field.write_text(text)
+        line = one_error(argv(command, field, out))
+        assert words in line, line
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "command, option, value, words",
+    [
+        ("plan", "--altitude-m", "-5", "--altitude-m"),
+        ("export", "--speed-m-s", "nan", "--speed-m-s"),
+        ("upload", "--safety-margin-m", "-1", "--safety-margin-m"),
+        ("validate", "--cell-m", "0", "--cell-m"),
+        ("show", "--coverage-radius-m", "inf", "--coverage-radius-m"),
+        ("pareto", "--search-radius-m", "-3", "--search-radius-m"),
+        ("plan", "--pick", "bogus", "--pick"),
+        ("pareto", "--workers", "0", "--workers"),
+        ("pareto", "--weights", "1,x", "--weights"),
+        ("plan", "--end", "hover", "--end"),
+        ("export", "--hold-s", "-1", "--hold-s"),
+        ("upload", "--on-abort", "brake", "--on-abort"),
+        ("upload", "--home-tolerance-m", "-1", "--home-tolerance-m"),
+        ("plan", "--population", "100001", "--population"),
+    ],
+)
+def test_a_bad_option_is_one_line_naming_it(
+    tmp_path: Path, command: str, option: str, value: str, words: str
+):
+    field = tmp_path / "field.geojson"
+    field.write_text(json.dumps(GOOD))
+    out = tmp_path / "out"
+    out.mkdir()
+    line = one_error([*argv(command, field, out), option, value])
+    assert words in line, line
+    assert list(out.iterdir()) == []
+
+
+def test_export_to_an_unknown_format(tmp_path: Path) -> None:
+    field = tmp_path / "field.geojson"
+    field.write_text(json.dumps(GOOD))
+    line = one_error(["export", str(field), "-o", str(tmp_path / "m.txt")])
+    assert line == "error: -o: cannot export to '.txt'; supported: .plan, .waypoints, .geojson, .kml"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["field.geojson"]
+
+
+def test_a_missing_field_file(tmp_path: Path) -> None:
+    for command in COMMANDS:
+        line = one_error(argv(command, tmp_path / "nowhere.geojson", tmp_path))
+        assert "nowhere.geojson" in line, (command, line)

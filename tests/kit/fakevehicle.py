@@ -70,6 +70,7 @@ class FakeMission:
     corrupt: Callable[[int, list[RawItem]], None] | None = None  # (mission type, download) -> in place
     calls: list[str] = field(default_factory=list)
     fail: dict[str, str] = field(default_factory=dict)  # call name -> MAVSDK result name
+    fail_times: dict[str, int] = field(default_factory=dict)  # call name -> fail only this often
     hang: set[str] = field(default_factory=set)  # call names that never answer
 
     async def _call(self, name: str) -> None:
@@ -77,7 +78,12 @@ class FakeMission:
         if name in self.hang:
             await asyncio.Event().wait()
         if name in self.fail:
-            raise TransferError(self.fail[name])
+            left = self.fail_times.get(name)
+            if left is None:
+                raise TransferError(self.fail[name])
+            if left > 0:
+                self.fail_times[name] = left - 1
+                raise TransferError(self.fail[name])
 
     async def _upload(self, mtype: int, items: list[Any], name: str) -> None:
         await self._call(name)
@@ -138,7 +144,8 @@ class FakeDirect:
 
     async def send_message(self, msg):
         f = json.loads(msg.fields_json)
-        self.sent.append({"name": msg.message_name, **f})
+        self.sent.append({"name": msg.message_name, "ids": (msg.system_id, msg.component_id,
+                          msg.target_system_id, msg.target_component_id), **f})  # fmt: skip
         if msg.message_name == "MISSION_CLEAR_ALL":
             self.v.mission.calls.append(f"clear_all type {f['mission_type']}")
             self.v.mission.store[int(f["mission_type"])] = []

@@ -127,3 +127,117 @@ def test_ctrl_c_during_the_upload_clears_and_commands_no_mode(dialect: str) -> N
     after = v.mission.calls[v.mission.calls.index("upload_geofence") + 1 :]
     assert after[:2] == ["clear_mission", "clear_geofence"], v.mission.calls
     assert v.modes == [] and v.commands == []
+
+
+# -- retries, messages and the rally clear ------------------------------------------------------
+
+
+def test_a_transient_step_failure_repeats_the_step() -> None:
+    v = FakeVehicle("px4")
+    v.mission.fail["upload_geofence"] = "TIMEOUT"
+    v.mission.fail_times["upload_geofence"] = 3
+    log: list[str] = []
+    ver = run(upload_and_verify(v, mission("px4"), log.append))  # type: ignore[arg-type]
+    assert ver.ok and v.mission.calls.count("upload_geofence") == 4
+    assert [ln for ln in log if ln.startswith("warning")] == [
+        f"warning: uploading the geofence: TIMEOUT; retrying this step ({k}/4)" for k in (2, 3, 4)
+    ]
+    assert v.mission.calls.count("upload_mission") == 1  # only the failing step repeated
+
+
+def test_a_step_that_keeps_failing_repeats_the_whole_transfer_three_times() -> None:
+    v = FakeVehicle("ardupilot")
+    v.mission.fail["download_mission"] = "BUSY"
+    log: list[str] = []
+    with pytest.raises(
+        UploadFailed, match=r"^downloading the mission for verification: vehicle answered BUSY;"
+    ):
+        run(upload_and_verify(v, mission("ardupilot"), log.append))  # type: ignore[arg-type]
+    assert v.mission.calls.count("download_mission") == 4 * 3  # each step 4 times, in 3 transfers
+    assert v.mission.calls.count("upload_mission") == 3
+    whole = [ln for ln in log if "whole transfer" in ln]
+    assert whole == [
+        f"warning: downloading the mission for verification: vehicle answered BUSY; retrying the whole "
+        f"transfer ({k}/3)"
+        for k in (2, 3)
+    ], whole
+    assert held(v) == {"mission": 0, "fence": 0, "rally": 0}
+
+
+def test_a_refusal_is_not_retried() -> None:
+    v = FakeVehicle("px4")
+    v.mission.fail["upload_mission"] = "DENIED"
+    with pytest.raises(UploadFailed):
+        run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
+    assert v.mission.calls.count("upload_mission") == 1
+
+
+def test_a_hanging_step_times_out_and_clears() -> None:
+    v = FakeVehicle("px4")
+    v.mission.hang.add("upload_rally_points")
+    log: list[str] = []
+    with pytest.raises(
+        UploadFailed, match=r"^uploading the rally points: timed out after 0\.05 s; the vehicle"
+    ):
+        run(upload_and_verify(v, mission("px4"), log.append, timeout_s=0.05))  # type: ignore[arg-type]
+    assert "warning: uploading the rally points: timed out after 0.05 s; retrying this step (2/4)" in log
+    assert held(v)["mission"] == 0
+
+
+def test_a_full_fence_store_says_so() -> None:
+    v = FakeVehicle("px4")
+    v.mission.fail["upload_geofence"] = "TOO_MANY_MISSION_ITEMS"
+    m = mission("px4")
+    with pytest.raises(UploadFailed) as err:
+        run(upload_and_verify(v, m, lambda _s: None))  # type: ignore[arg-type]
+    n = err.value.verification.fence_items
+    assert str(err.value) == (
+        "uploading the geofence: vehicle answered TOO_MANY_MISSION_ITEMS (its fence store holds fewer than "
+        f"the {n} items planned for px4; pass --no-fence to fly without the geofence); the vehicle's "
+        "mission was cleared"
+    )
+    v = FakeVehicle("px4")
+    v.mission.fail["upload_rally_points"] = "NO_SPACE"  # not the fence: no fence advice
+    with pytest.raises(UploadFailed) as err:
+        run(upload_and_verify(v, m, lambda _s: None))  # type: ignore[arg-type]
+    assert "--no-fence" not in str(err.value)
+
+
+def test_two_mismatches_are_counted_and_the_dialect_checked() -> None:
+    v = FakeVehicle("px4")
+
+    def corrupt(t: int, got: list) -> None:
+        if t == 0:
+            got[1].param1 += 1
+            got[2].z += 1
+
+    v.mission.corrupt = corrupt
+    with pytest.raises(UploadFailed) as err:
+        run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
+    assert " (+1 more); the vehicle's mission was cleared" in str(err.value)
+    assert len(err.value.verification.mismatches) == 2
+    v.mission.corrupt = lambda t, got: got[1].__setattr__("param1", got[1].param1 + 1) if t == 0 else None
+    with pytest.raises(UploadFailed) as err:
+        run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
+    assert "more)" not in str(err.value)
+    from gcs_planner.errors import VehicleError
+
+    with pytest.raises(VehicleError, match=r"^mission is for px4 but the vehicle is ardupilot$"):
+        run(upload_and_verify(FakeVehicle("ardupilot"), mission("px4"), lambda _s: None))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_the_home_slot_note_and_the_rally_clear_message(dialect: str) -> None:
+    v = FakeVehicle(dialect)
+    ver = run(upload_and_verify(v, mission(dialect), lambda _s: None))  # type: ignore[arg-type]
+    home_note = "seq 0 is the vehicle's home (ArduPilot): its command and frame are compared"
+    assert ver.home_slot == (home_note if dialect == "ardupilot" else "none")
+    from gcs_planner.vehicle.transfer import clear_all
+
+    assert run(clear_all(v)) is True  # type: ignore[arg-type]
+    (sent,) = v.direct.sent
+    assert sent == {"name": "MISSION_CLEAR_ALL", "ids": (245, 190, 1, 1), "target_system": 1,
+                    "target_component": 1, "mission_type": 2}  # fmt: skip
+    assert run(clear_all(v)) is True and len(v.direct.sent) == 1  # nothing left: nothing sent
+    v.mission.fail["clear_mission"] = "DENIED"
+    assert run(clear_all(v)) is False  # type: ignore[arg-type]

@@ -23,6 +23,7 @@ import argparse
 import ast
 import json
 import shutil
+import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -34,19 +35,36 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 # module -> the tests that guard it (run for every mutant, -x: the first failure kills it)
-V, M, P = "tests/vehicle/", "tests/mission/", "tests/plan/"
+V, M, P, F = "tests/vehicle/", "tests/mission/", "tests/plan/", "tests/field/"
 MODULES: dict[str, list[str]] = {
-    "gcs_planner/plan/safety.py": [P + "test_safety.py", P + "test_planner.py"],
-    "gcs_planner/vehicle/stored.py": [V + "test_stored.py", V + "test_transfer_units.py"],
-    "gcs_planner/vehicle/transfer.py": [V + "test_transfer_units.py", V + "test_transfer.py"],
+    "gcs_planner/plan/safety.py": [P + "test_safety.py", P + "test_uncoverable.py"],
+    "gcs_planner/vehicle/stored.py": [
+        V + "test_stored.py",
+        V + "test_transfer.py",
+        V + "test_transfer_units.py",
+    ],
+    "gcs_planner/vehicle/transfer.py": [V + "test_transfer.py", V + "test_transfer_units.py"],
     "gcs_planner/mission/fence.py": [M + "test_fence.py", M + "test_build.py"],
-    "gcs_planner/mission/build.py": [M + "test_build.py", M + "test_end_actions.py"],
+    "gcs_planner/mission/build.py": [M + "test_build.py", M + "test_end_actions.py", M + "test_formats.py"],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
     "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
-    "gcs_planner/mission/waypoints.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
-    "gcs_planner/mission/kml.py": [M + "test_formats.py", M + "test_export_readback.py"],
-    "gcs_planner/mission/route_geojson.py": [M + "test_formats.py", M + "test_export_readback.py"],
-    "gcs_planner/field/geojson.py": ["tests/field/test_geojson.py"],
+    "gcs_planner/mission/waypoints.py": [M + "test_formats.py", M + "test_export_readback.py"],
+    "gcs_planner/mission/kml.py": [M + "test_export_readback.py", M + "test_formats.py"],
+    "gcs_planner/mission/route_geojson.py": [M + "test_export_readback.py", M + "test_formats.py"],
+    "gcs_planner/mission/export.py": [M + "test_formats.py", M + "test_export_readback.py"],
+    "gcs_planner/field/geojson.py": [F + "test_error_prefix.py", F + "test_geojson.py"],
+}
+# module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
+# the abort handling and the link-loss accounting; geojson.py's the error messages.
+ONLY: dict[str, tuple[str, ...]] = {
+    "gcs_planner/vehicle/fly.py": (
+        "_mode_is",
+        "_set_mode",
+        "_abort",
+        "_link",
+        "close_open_loss",
+        "fly_mission",
+    ),
 }
 
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
@@ -98,6 +116,31 @@ def _equivalent(module: str, source_lines: list[str], spans, op: str, pos: tuple
     return None
 
 
+def _prune(db: Path, module: str, lines: list[str], spans, res: Result) -> None:
+    """Take out of the session, before anything runs, the mutants equivalent by construction
+    (counted as equivalent) and those outside the module's rooms (ONLY: not counted at all)."""
+    only = ONLY.get(module)
+    con = sqlite3.connect(db)
+    with con:
+        rows = con.execute(
+            "select job_id, operator_name, start_pos_row, start_pos_col, definition_name from mutation_specs"
+        ).fetchall()
+        drop = []
+        for job, op, row, col, definition in rows:
+            if only is not None and definition not in only:
+                drop.append(job)
+                continue
+            why = _equivalent(module, lines, spans, op, (row, col))
+            if why:
+                res.total += 1
+                res.equivalent.append(f"{row}: {op}: {why}")
+                drop.append(job)
+        for job in drop:
+            con.execute("delete from mutation_specs where job_id = ?", (job,))
+            con.execute("delete from work_items where job_id = ?", (job,))
+    con.close()
+
+
 def run_module(module: str, tests: list[str], timeout_s: float) -> Result:
     t0 = time.perf_counter()
     res = Result(module)
@@ -123,11 +166,12 @@ def run_module(module: str, tests: list[str], timeout_s: float) -> Result:
         db = Path(tmp) / "session.sqlite"
         cr = shutil.which("cosmic-ray") or "cosmic-ray"
         subprocess.run([cr, "init", str(cfg), str(db)], cwd=clone, check=True, capture_output=True)
-        subprocess.run([cr, "exec", str(cfg), str(db)], cwd=clone, check=True, capture_output=True)
-        dump = subprocess.run([cr, "dump", str(db)], cwd=clone, check=True, capture_output=True, text=True)
         source = (clone / module).read_text()
         lines = source.splitlines()
         spans = _annotation_spans(source)
+        _prune(db, module, lines, spans, res)
+        subprocess.run([cr, "exec", str(cfg), str(db)], cwd=clone, check=True, capture_output=True)
+        dump = subprocess.run([cr, "dump", str(db)], cwd=clone, check=True, capture_output=True, text=True)
         for row in dump.stdout.splitlines():
             job, outcome = json.loads(row)
             if not outcome:

@@ -14,7 +14,8 @@ Equivalent by construction (recognised from the source, not from the outcome):
 - `==` -> `is` and `!=` -> `is not` on the small ints and literal strings these modules compare
   (CPython keeps one object for each, so the two spell the same test);
 - `@dataclass(frozen=True)` -> `frozen=False` (nothing assigns to those objects).
-Further equivalent mutants are argued one by one in ARGUED (module, source line, operator).
+Further equivalent mutants are argued one by one in ARGUED (module, a piece of source holding the
+mutated spot, operator).
 """
 
 from __future__ import annotations
@@ -68,7 +69,26 @@ ONLY: dict[str, tuple[str, ...]] = {
 }
 
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
-ARGUED: dict[tuple[str, str, str], str] = {}
+SAFETY = "gcs_planner/plan/safety.py"
+FLOAT_EDGE = "< / <= (or > / >=) differ only where a float distance equals the limit exactly"
+ARGUED: dict[tuple[str, str, str], str] = {
+    (SAFETY, "if dist[k] <= 0.0", "LtE_Eq"): "a distance is never negative: <= 0 and == 0 are one test",
+    (SAFETY, "elif dist[k] < safety_margin_m - MARGIN_TOLERANCE_M", "Lt_LtE"): FLOAT_EDGE,
+    (SAFETY, "<= margin + MARGIN_TOLERANCE_M for o in obstacles", "LtE_Lt"): FLOAT_EDGE,
+    (SAFETY, "[0] - xy[i])) > 1e-3", "Gt_GtE"): FLOAT_EDGE,
+    (SAFETY, "line = LineString(xy) if len(xy) > 1", "Gt_"): "a GeoRoute path has two vertices at least "
+    "(start and finish): the Point branch never runs (> 2 is killed by the two-vertex test)",
+    (SAFETY, "Point(xy[0])", "NumberReplacer"): "the Point branch never runs (path of two vertices at least)",
+    (SAFETY, "if len(xy) > 1 else", "NumberReplacer"): "> 0 on a path of two vertices at least is > 1",
+    (SAFETY, "frame = Frame(fld.start.lat, fld.start.lon, 0.0)", "NumberReplacer"): "the frame's origin "
+    "height moves every projected point by far less than a millimetre within 20 km",
+    (SAFETY, "            break", "ReplaceBreakWithContinue"): "no segment: the loop body does nothing "
+    "else after it, so break and continue both end it with nothing found",
+    (SAFETY, "frame.xy(visit.lat, visit.lon)[0]", "NumberReplacer"): "frame.xy of one point is one row: "
+    "[0] and [-1] are the same row",
+    (SAFETY, "pt = Point(frame.xy(cp.lat, cp.lon)[0])", "NumberReplacer"): "frame.xy of one point is one "
+    "row: [0] and [-1] are the same row",
+}
 
 
 @dataclass
@@ -110,8 +130,11 @@ def _equivalent(module: str, source_lines: list[str], spans, op: str, pos: tuple
         return "== / is on a small int or literal string (one object in CPython)"
     if "ReplaceTrueWithFalse" in op and "frozen=True" in line:
         return "dataclass frozen flag (nothing assigns to the objects)"
-    for (mod, text, operator), why in ARGUED.items():
-        if mod == module and text in line and operator in op:
+    for (mod, text, operator), why in ARGUED.items():  # `text` must hold the mutated spot
+        if mod != module or operator not in op:
+            continue
+        starts = [i for i in range(len(line)) if line.startswith(text, i)]
+        if any(a <= pos[1] < a + len(text) for a in starts):
             return why
     return None
 

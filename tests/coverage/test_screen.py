@@ -78,8 +78,13 @@ def test_screen_tracks_the_full_sweep(which: str) -> None:
     for rule in RULES:
         k = choose(screened, rule)
         j = choose(full, rule)
-        # the screened pick is the full pick, or as good on the full front within 1 %
+        # the screened pick is the full pick, or as good on the full front: length within 1 %, and
+        # its coverage loss, planned in full, no worse than the full pick's by more than the
+        # screening's own error on a loss (1.5 points, above)
         assert k == j or abs(f[k, 0] - f[j, 0]) <= 0.01 * f[j, 0], rule
+        assert k == j or f[k, 1] <= f[j, 1] + 1.5, (rule, f[k, 1], f[j, 1])
+        if rule == "min-loss":
+            assert f[k, 1] <= f[:, 1].min() + 1.5
 
 
 def test_plan_reports_screening_and_falls_back_on_the_loss_limit(monkeypatch) -> None:

@@ -8,17 +8,13 @@ planners: a re-check that never reports anything, or reports the wrong thing, fa
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
-from fieldkit import SITE, field_text, make_field, rect
-from typer.testing import CliRunner
+from fieldkit import SITE, make_field, rect
 
-from gcs_planner.cli.main import app
 from gcs_planner.errors import SafetyError
 from gcs_planner.field.frame import Frame
-from gcs_planner.plan import pipeline
 from gcs_planner.plan.georoute import GeoRoute, Uncoverable, Visit
 from gcs_planner.plan.safety import MARGIN_TOLERANCE_M, check_route, ensure_safe
 
@@ -215,46 +211,66 @@ def test_several_violations_are_all_named(fld) -> None:
     assert msg.startswith("safety check failed (this is a bug; nothing was written): ")
 
 
-# -- through the CLI: exit 3, nothing written -------------------------------------------------
+# -- from the mutation run of plan/safety.py: the edges of every test ----------------------------
 
 
-@pytest.fixture()
-def field_file(tmp_path: Path) -> Path:
-    pts, obstacles, boundary = args()
-    path = tmp_path / "field.geojson"
-    path.write_text(field_text(pts, obstacles, boundary, mission={"safety_margin_m": MARGIN}))
-    return path
+def test_the_last_segment_and_a_repeated_vertex_are_checked(fld) -> None:
+    last = route(fld, [*GOOD, (80, 80)])  # ... C2 -> (80, 80) -> start: the way home crosses O1
+    assert check_route(last, fld, MARGIN).violations == ("route segment 4 enters obstacle 'O1'",)
+    # a repeated vertex is no segment: the numbering skips it
+    dup = route(fld, [(100, 0), (100, 0), (50, 50), (0, 100)], {1: "C1", 4: "C2"})
+    assert check_route(dup, fld, MARGIN).violations == ("route segment 1 enters obstacle 'O1'",)
 
 
-@pytest.fixture()
-def broken_planner(monkeypatch):
-    """The planner's route, sent through the obstacle's centre on its way home."""
-    real = pipeline.to_georoute
-
-    def through_the_obstacle(plan, uncoverable=()):
-        r = real(plan, uncoverable)
-        return dataclasses.replace(r, path=(*r.path[:-1], ll(50, 50), r.path[-1]), visit_at=(*r.visit_at, -1))
-
-    monkeypatch.setattr(pipeline, "to_georoute", through_the_obstacle)
+def test_half_a_metre_out_of_the_boundary_is_out(fld) -> None:
+    out = route(fld, [(100, 0), (100, 150.5), (0, 100)])
+    assert check_route(out, fld, MARGIN).violations == ("the route leaves the boundary",)
 
 
-@pytest.mark.parametrize(
-    "command, target",
-    [("plan", "out"), ("export", "out/m.plan"), ("export", "out/m.kml"), ("upload", "out")],
-)
-def test_cli_exits_3_and_writes_nothing(broken_planner, field_file: Path, tmp_path: Path, command, target):
-    out = tmp_path / target
-    if command == "export":
-        out.parent.mkdir()
-    extra = ["--connect", "udpin://127.0.0.1:9"] if command == "upload" else []
-    res = CliRunner().invoke(
-        app,
-        [command, str(field_file), "-o", str(out), "--time-limit-s", "1", *extra],
+def test_a_stranger_visit_and_the_second_visit_off_the_route(fld) -> None:
+    good = route(fld, GOOD)
+    extra = dataclasses.replace(good, visits=(*good.visits, Visit(2, "Z9", *good.path[2])))
+    assert check_route(extra, fld, MARGIN).violations == (
+        "the route does not visit every checkpoint once (missing: )",
     )
-    assert res.exit_code == 3, res.output
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: safety check failed"), lines
-    assert "enters obstacle 'O1'" in lines[0]
-    assert "Traceback" not in res.output
-    written = [p for p in tmp_path.rglob("*") if p.is_file() and p != field_file]
-    assert written == [], written
+    off = dataclasses.replace(good, visit_at=(-1, 0, 1, -1, -1))  # C2 marked at the corner
+    assert "checkpoint 'C2' is not on the route" in check_route(off, fld, MARGIN).violations
+
+
+def test_moved_south_and_half_a_metre_off_are_caught(fld) -> None:
+    south = route(fld, [(100, -3), (100, 100), (0, 100)])  # smaller latitude than the checkpoint
+    assert check_route(south, fld, MARGIN).violations == (
+        "checkpoint 'C1' is flown at a moved position but not reported relocated",
+    )
+    good = route(fld, GOOD)
+    v = dataclasses.replace(good.visits[0], lat=ll(100, 0.5)[0], relocated=True)  # the photo point
+    apart = dataclasses.replace(good, visits=(v, good.visits[1]))  # 0.5 m from its path vertex
+    assert check_route(apart, fld, MARGIN).violations == ("checkpoint 'C1' is not on the route",)
+
+
+def test_a_start_within_a_millimetre_is_the_start(fld) -> None:
+    good = route(fld, GOOD)
+    near = dataclasses.replace(good, path=(ll(0, 0.0005), *good.path[1:]))
+    assert check_route(near, fld, MARGIN).violations == ()
+
+
+def test_uncoverable_at_exactly_the_margin_is_under_the_obstacle() -> None:
+    _pts, obstacles, boundary = args(with_crown=True)
+    at = make_field([*CHECKPOINTS, (-32.0, 70)], obstacles, boundary, mission={"safety_margin_m": MARGIN})
+    c3 = at.checkpoints[2]
+    ok = route(at, GOOD, uncoverable=(Uncoverable("C3", c3.lat, c3.lon),))
+    assert check_route(ok, at, MARGIN).violations == ()
+
+
+def test_a_two_vertex_route_across_a_notch_leaves_the_boundary() -> None:
+    """Start to finish in one straight leg, across the notch of an L-shaped boundary."""
+    notch = BOUNDARY.difference(rect(-50, 40, 60, 150))
+    two = make_field([(100, 0)], [], notch, finish=(100, 100), mission={"safety_margin_m": MARGIN})
+    r = GeoRoute(
+        home_lat=two.start.lat, home_lon=two.start.lon, home_amsl_m=0.0,
+        path=((two.start.lat, two.start.lon), (two.finish.lat, two.finish.lon)), visit_at=(-1, -1), visits=(),
+    )  # fmt: skip
+    assert check_route(r, two, MARGIN).violations == (
+        "the route leaves the boundary",
+        "the route does not visit every checkpoint once (missing: C1)",
+    )

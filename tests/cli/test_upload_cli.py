@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -13,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from mapkit import page_data
+from ports import LineReader, claim_udp_port
 
 ROOT = Path(__file__).resolve().parents[2]
 FIG5 = str(ROOT / "missions" / "fig5_nine.geojson")
@@ -72,7 +72,7 @@ def test_upload_plan_file_without_start(tmp_path, plan_dir):
         text=True,
     )
     try:
-        assert "sitl ready" in sim.stdout.readline()
+        assert "sitl ready" in LineReader(sim.stdout).line(30)  # type: ignore[arg-type]
         r = gcs(
             "upload",
             str(plan_dir / "mission.plan"),
@@ -91,9 +91,7 @@ def test_upload_plan_file_without_start(tmp_path, plan_dir):
 
 
 def _free() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    return claim_udp_port()
 
 
 @pytest.mark.parametrize("url", ["udpin://127.0.0.1:{port}", "nonsense://what"])
@@ -140,14 +138,19 @@ def test_ctrl_c_commands_rtl_and_confirms_it(tmp_path):
     try:
         deadline = time.monotonic() + 90
         seen = []
+        lines = LineReader(p.stdout)  # type: ignore[arg-type]
         while time.monotonic() < deadline:
-            line = p.stdout.readline()  # type: ignore[union-attr]
+            line = lines.line(max(0.1, deadline - time.monotonic()))
             seen.append(line)
             if "Takeoff complete" in line or "item 3/" in line:
                 break
         time.sleep(1.0)
         p.send_signal(signal.SIGINT)
-        stdout, stderr = p.communicate(timeout=90)
+        p.wait(timeout=90)
+        rest = []
+        while (line := lines.line(10)) != "":
+            rest.append(line)
+        stdout, stderr = "".join(rest), p.stderr.read()  # type: ignore[union-attr]
     finally:
         if p.poll() is None:
             p.kill()

@@ -1,7 +1,7 @@
 """Upload, verify and fly on the simulated vehicle (both personalities), plus the link/vehicle faults.
 
-Each test starts its own SimVehicle on a random free port, in-process. scenario2 is planned once
-and cached in pytest's cache (keyed by the planner's sources), so reruns skip the planning.
+Each test starts its own SimVehicle in-process, on a port claimed with a lock file (tests/kit/ports.py).
+Each field is planned once per test session (functools.cache).
 """
 
 from __future__ import annotations
@@ -9,11 +9,11 @@ from __future__ import annotations
 import asyncio
 import functools
 import json
-import socket
 from pathlib import Path
 from typing import Any
 
 import pytest
+from ports import claim_udp_port
 
 from gcs_planner.errors import VehicleError
 from gcs_planner.mission import MissionOptions
@@ -23,12 +23,6 @@ from sitl import SimConfig, SimVehicle
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 ROOT = Path(__file__).resolve().parents[2]
 MISSIONS = ROOT / "missions"
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @functools.cache
@@ -44,7 +38,7 @@ def planned(name: str) -> tuple[Any, dict[str, Any]]:
 
 
 def sim(route: Any, **kw: Any) -> tuple[SimVehicle, str]:
-    port = free_port()
+    port = claim_udp_port()
     kw.setdefault("home", (route.home_lat, route.home_lon, route.home_amsl_m))
     kw.setdefault("speedup", 20)
     v = SimVehicle(SimConfig(udp_target=("127.0.0.1", port), **kw))
@@ -160,20 +154,29 @@ def test_corrupt_download_is_a_mismatch(tmp_path):
     assert up["verification"]["mismatches"]
 
 
+BLACKOUT_S = 8.0
+
+
 def test_link_drop_mid_flight(tmp_path):
     route, summary = planned("fig5_nine")
-    v, url = sim(route, speedup=8, drop_at_s=5.0, drop_for_s=5.0)
+    """An 8 s blackout (wall). MAVSDK calls the link lost about 2 s after the last heartbeat and
+    back at the first one after the blackout (measured on the bundled vehicle: 8 s -> 6.1 s, 5 s ->
+    3.0 s), so the loss reported is the blackout less 2 s, give or take the 1 s between heartbeats:
+    4.5-7.5 s is accepted; half of any such loss (3.75 s at most) is not."""
+    v, url = sim(route, speedup=8, drop_at_s=5.0, drop_for_s=BLACKOUT_S)
     j = job(route, summary, url, tmp_path, start=True, speedup=8)
     with v:
         res = run(j, timeout=150)
     rep = assert_clean_flight(res, tmp_path, link_lost=True)
-    assert len(rep["link_losses"]) == 1 and 1.0 < rep["link_lost_total_s"] < 8.0, rep["link_losses"]
+    lost = rep["link_lost_total_s"]
+    assert len(rep["link_losses"]) == 1 and BLACKOUT_S - 3.5 <= lost <= BLACKOUT_S - 0.5, rep["link_losses"]
+    assert rep["link_losses"][0]["for_s"] == lost
     assert any(x.startswith("link lost:") and "1 outage" in x for x in j.lines)  # type: ignore[attr-defined]
 
 
 def test_no_vehicle_times_out_naming_url(tmp_path):
     route, summary = planned("fig5_nine")
-    url = f"udpin://127.0.0.1:{free_port()}"
+    url = f"udpin://127.0.0.1:{claim_udp_port()}"
     j = job(route, summary, url, tmp_path)
     j.connect_timeout_s = 1.0
     with pytest.raises(VehicleError, match=f"no vehicle at {url}"):

@@ -69,7 +69,7 @@ ONLY: dict[str, tuple[str, ...]] = {
 }
 
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
-SAFETY = "gcs_planner/plan/safety.py"
+SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 FLOAT_EDGE = "< / <= (or > / >=) differ only where a float distance equals the limit exactly"
 ARGUED: dict[tuple[str, str, str], str] = {
     (SAFETY, "if dist[k] <= 0.0", "LtE_Eq"): "a distance is never negative: <= 0 and == 0 are one test",
@@ -88,6 +88,11 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "[0] and [-1] are the same row",
     (SAFETY, "pt = Point(frame.xy(cp.lat, cp.lon)[0])", "NumberReplacer"): "frame.xy of one point is one "
     "row: [0] and [-1] are the same row",
+    (STORED, 'dialect == "ardupilot" and w["mission_type"]', "Eq_LtE"): "of the two dialects only "
+    "'ardupilot' is <= 'ardupilot' ('px4' sorts after it)",
+    (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
+    (STORED, 'if w["mission_type"] == MISSION_TYPE_RALLY', "Eq_GtE"): "mission types are 0, 1, 2: "
+    ">= 2 is == 2",
 }
 
 

@@ -124,7 +124,11 @@ def _candidates(poly: Polygon, line: BaseGeometry, need: float) -> list[_Zone]:
 def _coarsened(options: list[list[_Zone]], fixed: tuple[int, int], store: FenceStore) -> list[_Zone]:
     """One zone per obstacle part: the tightest while the store has room, then the coarsening
     that adds the least fenced area per item saved, one step at a time, until the fence fits."""
-    pick = [min(range(len(c)), key=lambda j, c=c: (c[j].shape.area, c[j].cost())) for c in options]
+
+    def tightest(c: list[_Zone]) -> int:
+        return min(range(len(c)), key=lambda j: (c[j].shape.area, c[j].cost()))
+
+    pick = [tightest(c) for c in options]
 
     def step(i: int) -> tuple[float, int, int] | None:
         cur = options[i][pick[i]]

@@ -274,3 +274,25 @@ def test_a_two_vertex_route_across_a_notch_leaves_the_boundary() -> None:
         "the route leaves the boundary",
         "the route does not visit every checkpoint once (missing: C1)",
     )
+
+
+def test_every_reported_uncoverable_is_checked() -> None:
+    pts, obstacles, boundary = args(with_crown=True)
+    fld = make_field(pts, obstacles, boundary, mission={"safety_margin_m": MARGIN})
+    c1, c2, c3 = fld.checkpoints
+    # C3 reported at C2's place (north of it): not the field's C3
+    north = route(fld, GOOD, uncoverable=(Uncoverable("C3", c2.lat, c2.lon),))
+    assert check_route(north, fld, MARGIN).violations == (
+        "uncoverable checkpoint 'C3' is not a checkpoint of the field",
+    )
+    # a stranger first does not stop the check of the next one
+    around = [(100, -10), (100, 100), (0, 100)]
+    two = route(
+        fld, around, {3: "C2"},
+        uncoverable=(Uncoverable("Z9", c1.lat, c1.lon), Uncoverable("C1", c1.lat, c1.lon),
+                     Uncoverable("C3", c3.lat, c3.lon)),
+    )  # fmt: skip
+    assert check_route(two, fld, MARGIN).violations == (
+        "uncoverable checkpoint 'Z9' is not a checkpoint of the field",
+        "checkpoint 'C1' is reported uncoverable but lies in the open",
+    )

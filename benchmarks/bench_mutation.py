@@ -64,7 +64,6 @@ ONLY: dict[str, tuple[str, ...]] = {
         "_abort",
         "_link",
         "close_open_loss",
-        "fly_mission",
     ),
 }
 

@@ -53,10 +53,11 @@ MODULES: dict[str, list[str]] = {
     "gcs_planner/mission/kml.py": [M + "test_export_readback.py", M + "test_formats.py"],
     "gcs_planner/mission/route_geojson.py": [M + "test_export_readback.py", M + "test_formats.py"],
     "gcs_planner/mission/export.py": [M + "test_formats.py", M + "test_export_readback.py"],
-    "gcs_planner/field/geojson.py": [F + "test_error_prefix.py", F + "test_geojson.py"],
+    "gcs_planner/field/geojson.py": [F + "test_error_prefix.py", "tests/cli/test_bad_input_cli.py"],
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
-# the abort handling and the link-loss accounting; geojson.py's the error messages.
+# the abort commands, their confirmation and the link-loss accounting; geojson.py's the error
+# messages that name a feature.
 ONLY: dict[str, tuple[str, ...]] = {
     "gcs_planner/vehicle/fly.py": (
         "_mode_is",
@@ -65,6 +66,7 @@ ONLY: dict[str, tuple[str, ...]] = {
         "_link",
         "close_open_loss",
     ),
+    "gcs_planner/field/geojson.py": ("describe", "_position", "_radius", "_check_names", "_check_duplicates"),
 }
 
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
@@ -177,7 +179,7 @@ def run_module(module: str, tests: list[str], timeout_s: float) -> Result:
         shared = ROOT.parent / "shared"
         if shared.is_dir():  # the tests find the real SITL builds and data beside the checkout
             (Path(tmp) / "shared").symlink_to(shared)
-        missing = [t for t in tests if not (clone / t).exists()]
+        missing = [t for t in tests if not (clone / t.split("::")[0]).exists()]
         tests = [t for t in tests if t not in missing]
         test_cmd = f"{sys.executable} -m pytest -x -q -p no:cacheprovider {' '.join(tests)}"
         cfg = Path(tmp) / "cr.toml"

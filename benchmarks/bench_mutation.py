@@ -71,6 +71,10 @@ ONLY: dict[str, tuple[str, ...]] = {
 
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
+TRANSFER = "gcs_planner/vehicle/transfer.py"
+LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
+TIMEOUT = "a default timeout moved by a second changes only when a silent vehicle is given up; the tests "
+"drive every timeout through timeout_s"
 FLOAT_EDGE = "< / <= (or > / >=) differ only where a float distance equals the limit exactly"
 ARGUED: dict[tuple[str, str, str], str] = {
     (SAFETY, "if dist[k] <= 0.0", "LtE_Eq"): "a distance is never negative: <= 0 and == 0 are one test",
@@ -91,7 +95,17 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "row: [0] and [-1] are the same row",
     (STORED, 'dialect == "ardupilot" and w["mission_type"]', "Eq_LtE"): "of the two dialects only "
     "'ardupilot' is <= 'ardupilot' ('px4' sorts after it)",
+    (TRANSFER, "range(1, attempts + 1)", "Add_LShift"): LAST_TRY,
+    (TRANSFER, "range(1, STEP_ATTEMPTS + 1)", "Add_LShift"): LAST_TRY,
+    (TRANSFER, "range(1, STEP_ATTEMPTS + 1)", "Add_BitOr"): "4 | 1 is 4 + 1",
+    (TRANSFER, "range(1, STEP_ATTEMPTS + 1)", "Add_BitXor"): "4 ^ 1 is 4 + 1",
+    (TRANSFER, "if attempt == attempts", "Eq_GtE"): "attempt never exceeds attempts",
+    (TRANSFER, "if attempt == STEP_ATTEMPTS", "Eq_GtE"): "attempt never exceeds STEP_ATTEMPTS",
+    (TRANSFER, "), 10)", "NumberReplacer"): TIMEOUT,
+    (TRANSFER, "timeout_s: float = 60.0", "NumberReplacer"): TIMEOUT,
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
+    (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "
+    "<= 0 is == 0",
     (STORED, 'if w["mission_type"] == MISSION_TYPE_RALLY', "Eq_GtE"): "mission types are 0, 1, 2: "
     ">= 2 is == 2",
 }

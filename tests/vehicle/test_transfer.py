@@ -241,3 +241,25 @@ def test_the_home_slot_note_and_the_rally_clear_message(dialect: str) -> None:
     assert run(clear_all(v)) is True and len(v.direct.sent) == 1  # nothing left: nothing sent
     v.mission.fail["clear_mission"] = "DENIED"
     assert run(clear_all(v)) is False  # type: ignore[arg-type]
+
+
+def test_an_ardupilot_mission_is_refused_by_px4_too() -> None:
+    from gcs_planner.errors import VehicleError
+
+    with pytest.raises(VehicleError, match=r"^mission is for ardupilot but the vehicle is px4$"):
+        run(upload_and_verify(FakeVehicle("px4"), mission("ardupilot"), lambda _s: None))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_a_mission_without_a_fence_clears_the_old_fence(dialect: str) -> None:
+    v = FakeVehicle(dialect)
+    run(upload_and_verify(v, mission(dialect), lambda _s: None))  # type: ignore[arg-type]
+    assert held(v)["fence"] > 0
+    bare = dataclasses.replace(mission(dialect), fence=())
+    v.mission.calls.clear()
+    ver = run(upload_and_verify(v, bare, lambda _s: None))  # type: ignore[arg-type]
+    assert ver.ok and ver.fence_items == 0 and held(v)["fence"] == 0
+    assert v.mission.calls[:2] == ["clear_mission", "clear_geofence"]
+    v.mission.calls.clear()
+    run(upload_and_verify(v, mission(dialect), lambda _s: None))  # type: ignore[arg-type]
+    assert "clear_geofence" not in v.mission.calls  # a fence upload replaces the old one

@@ -83,14 +83,16 @@ def test_fence_items_and_no_fence() -> None:
     m = build_mission(route, MissionOptions(), "px4")
     assert [p.inclusion for p in m.fence] == [True, False]
     assert m.fence[0] == mi.FencePolygon(True, route.boundary)  # the boundary exactly, ring opened
-    zone = m.fence[1]  # the triangle's cheapest zone: a circle around it
-    assert isinstance(zone, mi.FenceCircle) and zone.radius_m > 0
+    zone = m.fence[1]  # the store has room: the tightest zone, the triangle itself (grown 5 cm)
+    assert isinstance(zone, mi.FencePolygon) and len(zone.vertices) == 3
     fence = mission_items_fence(m)
-    assert [it.command for it in fence] == [5001] * 4 + [5004]
-    assert [it.param1 for it in fence] == [4.0] * 4 + [zone.radius_m]
-    assert (fence[-1].x_int, fence[-1].y_int) == (deg_to_e7(zone.lat), deg_to_e7(zone.lon))
+    assert [it.command for it in fence] == [5001] * 4 + [5002] * 3
+    assert [it.param1 for it in fence] == [4.0] * 4 + [3.0] * 3
+    assert [(it.x_int, it.y_int) for it in fence[4:]] == [
+        (deg_to_e7(a), deg_to_e7(b)) for a, b in zone.vertices
+    ]
     assert all(it.mission_type == mi.MISSION_TYPE_FENCE for it in fence)
-    assert [it.seq for it in fence] == list(range(5))
+    assert [it.seq for it in fence] == list(range(7))
     assert build_mission(route, MissionOptions(fence=False), "px4").fence == ()
 
 

@@ -71,7 +71,9 @@ ONLY: dict[str, tuple[str, ...]] = {
 
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
-TRANSFER = "gcs_planner/vehicle/transfer.py"
+TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
+MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
+ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
 LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
 TIMEOUT = "a default timeout moved by a second changes only when a silent vehicle is given up; the tests "
 "drive every timeout through timeout_s"
@@ -103,6 +105,11 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (TRANSFER, "if attempt == STEP_ATTEMPTS", "Eq_GtE"): "attempt never exceeds STEP_ATTEMPTS",
     (TRANSFER, "), 10)", "NumberReplacer"): TIMEOUT,
     (TRANSFER, "timeout_s: float = 60.0", "NumberReplacer"): TIMEOUT,
+    (FLY, "since - self.t0", "Sub_Mod"): MOD_T0,
+    (FLY, "self.s.lost_since - self.t0", "Sub_Mod"): MOD_T0,
+    (FLY, "now - self.s.lost_since", "Sub_Mod"): MOD_T0,
+    (FLY, 'if v.autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,
+    (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "
     "<= 0 is == 0",

@@ -231,3 +231,35 @@ def test_on_abort_choices_reach_the_flight(tmp_path) -> None:
         res.exit_code == 2
         and res.stderr.strip() == "error: --on-abort: 'brake' is not one of rtl, hold, land"
     )
+
+
+def test_an_abort_command_without_an_ack_is_sent_again() -> None:
+    v = FakeVehicle("ardupilot")
+    real = v.on_command
+    lost: list[int] = []
+
+    async def first_lost(command, p):
+        if command == 176 and v.in_air and not lost:
+            lost.append(1)
+            return -1  # no ACK, nothing changed
+        return await real(command, p)
+
+    v.on_command = first_lost  # type: ignore[method-assign]
+    log, _ = fly(v, "land", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert v.modes == [AP_GUIDED, AP_LAND] and log.outcome.abort_confirmed
+
+
+def test_another_mode_is_no_confirmation() -> None:
+    """ArduCopter answers RTL but shows BRAKE (say, a failsafe of its own): not confirmed."""
+    v = FakeVehicle("ardupilot")
+    real = v.on_command
+
+    async def brakes(command, p):
+        res = await real(command, p)
+        if command == 176 and v.in_air:
+            v.heartbeat.custom_mode = AP_BRAKE
+        return res
+
+    v.on_command = brakes  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode BRAKE)" in log.outcome.abort_detail

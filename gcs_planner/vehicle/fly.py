@@ -50,6 +50,7 @@ class FlyOptions:
     arm_timeout_s: float = 90.0  # pre-arm after boot takes ~40 s on ArduCopter at 1x
     monitor_timeout_s: float | None = None  # wall s; None = watch until landed (real vehicles)
     abort_timeout_s: float = 600.0  # wall s to confirm the abort (mode change, then landed)
+    mode_timeout_s: float = 10.0  # wall s for the heartbeat to show the abort mode
     speedup: float = 1.0  # only for the ETA in wall seconds
     home_tolerance_m: float = 5.0  # the vehicle must still stand this close to the start to arm
 
@@ -326,7 +327,7 @@ async def _abort(
         if res == 0:
             break
     stop.clear()
-    confirmed = await _wait(lambda: _mode_is(v, action) or stop.is_set(), 10)
+    confirmed = await _wait(lambda: _mode_is(v, action) or stop.is_set(), opts.mode_timeout_s)
     if not confirmed or stop.is_set():
         ack = MAV_RESULT_NAMES.get(res, "no ACK")
         o.abort_detail = f"{action.upper()} commanded ({ack}), mode change NOT confirmed (mode {w.mode()})"

@@ -82,7 +82,7 @@ def fly(v: FakeVehicle, on_abort: str = "rtl", interrupt=None, delay_s: float = 
             return await fly_mission(
                 v,  # type: ignore[arg-type]
                 ref,
-                FlyOptions(on_abort=on_abort, arm_timeout_s=5, abort_timeout_s=5, **opts),
+                FlyOptions(on_abort=on_abort, arm_timeout_s=5, abort_timeout_s=5, mode_timeout_s=1.5, **opts),
                 display,
                 FlightStatus(),
             )
@@ -137,7 +137,7 @@ def test_ctrl_c_before_arming_commands_nothing_more(dialect: str) -> None:
     assert not v.armed.value
 
 
-@pytest.mark.parametrize("dialect", ["px4"])  # the wait for the confirmation is 10 s
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
 def test_an_unconfirmed_abort_is_reported(dialect: str) -> None:
     v = FakeVehicle(dialect)
     real = v.on_command

@@ -190,3 +190,23 @@ def test_kml_of_a_relocated_visit_says_so(tmp_path: Path) -> None:
     ring = kml_coords(shed[0].findtext(".//k:coordinates", namespaces=NS) or "")
     assert ring[0] == ring[-1] and all(alt == 0 for *_, alt in ring)
     assert shed[0].findtext(".//k:altitudeMode", namespaces=NS) == "clampToGround"
+
+
+def test_kml_rings_are_closed_once_and_unnamed_obstacles_numbered(tmp_path: Path) -> None:
+    import dataclasses
+
+    r = sample_route()
+    shed = r.obstacles[0]
+    assert shed[0] == shed[-1]  # given closed: not closed again
+    opened = (*shed[:-1],)
+    r2 = dataclasses.replace(r, obstacles=(shed, opened), obstacle_names=())
+    root = ET.parse(export_mission(r2, tmp_path / "r.kml", MissionOptions(), "px4")).getroot()
+    rings = {
+        m.findtext("k:name", namespaces=NS): kml_coords(m.findtext(".//k:coordinates", namespaces=NS) or "")
+        for m in root.findall(".//k:Placemark", NS)
+        if m.find(".//k:Polygon", NS) is not None
+    }
+    assert set(rings) == {"Boundary", "Obstacle 1", "Obstacle 2"}
+    assert [(la, lo) for la, lo, _ in rings["Obstacle 1"]] == [(round(a, 8), round(b, 8)) for a, b in shed]
+    assert rings["Obstacle 2"] == rings["Obstacle 1"]  # the open ring closed once
+    assert len(rings["Boundary"]) == len(r.boundary) + 1

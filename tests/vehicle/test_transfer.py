@@ -196,11 +196,30 @@ def test_a_full_fence_store_says_so() -> None:
         f"the {n} items planned for px4; pass --no-fence to fly without the geofence); the vehicle's "
         "mission was cleared"
     )
+    for step in ("upload_rally_points", "upload_mission", "download_mission", "clear_mission"):
+        v = FakeVehicle("px4")
+        v.mission.fail[step] = "NO_SPACE"  # not the fence: no fence advice
+        with pytest.raises(UploadFailed) as err:
+            run(upload_and_verify(v, m, lambda _s: None))  # type: ignore[arg-type]
+        assert "vehicle answered NO_SPACE" in str(err.value) and "--no-fence" not in str(err.value), step
+
+
+def test_an_error_without_a_result_is_named_by_its_message() -> None:
     v = FakeVehicle("px4")
-    v.mission.fail["upload_rally_points"] = "NO_SPACE"  # not the fence: no fence advice
-    with pytest.raises(UploadFailed) as err:
-        run(upload_and_verify(v, m, lambda _s: None))  # type: ignore[arg-type]
-    assert "--no-fence" not in str(err.value)
+
+    async def boom(_items):
+        raise RuntimeError("link gone")
+
+    v.mission.upload_geofence = boom  # type: ignore[method-assign]
+    with pytest.raises(UploadFailed, match=r"^uploading the geofence: vehicle answered link gone; "):
+        run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
+
+    async def silent(_items):
+        raise RuntimeError()
+
+    v.mission.upload_geofence = silent  # type: ignore[method-assign]
+    with pytest.raises(UploadFailed, match=r"^uploading the geofence: vehicle answered RuntimeError; "):
+        run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
 
 
 def test_two_mismatches_are_counted_and_the_dialect_checked() -> None:
@@ -210,12 +229,13 @@ def test_two_mismatches_are_counted_and_the_dialect_checked() -> None:
         if t == 0:
             got[1].param1 += 1
             got[2].z += 1
+            got[3].x += 1
 
     v.mission.corrupt = corrupt
     with pytest.raises(UploadFailed) as err:
         run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
-    assert " (+1 more); the vehicle's mission was cleared" in str(err.value)
-    assert len(err.value.verification.mismatches) == 2
+    assert " (+2 more); the vehicle's mission was cleared" in str(err.value)
+    assert len(err.value.verification.mismatches) == 3
     v.mission.corrupt = lambda t, got: got[1].__setattr__("param1", got[1].param1 + 1) if t == 0 else None
     with pytest.raises(UploadFailed) as err:
         run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]

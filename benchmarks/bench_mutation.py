@@ -112,6 +112,11 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, "self.s.lost_since - self.t0", "Sub_Mod"): MOD_T0,
     (FLY, "now - self.s.lost_since", "Sub_Mod"): MOD_T0,
     (FLY, 'if v.autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,
+    (FLY, "(cm >> 24) & 0xFF", "BitAnd_Mod"): "x % 255 is x & 255 for 0 <= x < 255, and no PX4 sub "
+    "mode is 255",
+    (FLY, 'action == "hold"', "Eq_LtE"): "of rtl, land and hold only 'hold' is <= 'hold'",
+    (FLY, "not self.s.connected and self.s.lost_since", "ReplaceAndWithOr"): "connected and lost_since "
+    "change together (lost: False and a time; back: True and None), so either test alone decides",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "

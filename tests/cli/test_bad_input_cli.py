@@ -163,3 +163,23 @@ def test_a_missing_field_file(tmp_path: Path) -> None:
     for command in COMMANDS:
         line = one_error(argv(command, tmp_path / "nowhere.geojson", tmp_path))
         assert "nowhere.geojson" in line, (command, line)
+
+
+def test_a_long_name_is_cut_in_the_prefix(tmp_path: Path) -> None:
+    doc, _ = broken("swapped")
+    doc["features"][1]["properties"]["name"] = "A" * 100
+    field = tmp_path / "field.geojson"
+    field.write_text(json.dumps(doc))
+    line = one_error(["validate", str(field)])
+    assert line.startswith("error: feature 1 ('" + "A" * 55 + "...'): latitude "), line
+
+
+@pytest.mark.parametrize("radius, words", [(-5, "-5"), (0, "0"), ("abc", "'abc'"), (float("inf"), "inf")])
+def test_a_bad_coverage_radius_names_its_feature(tmp_path: Path, radius, words: str) -> None:
+    doc = copy.deepcopy(GOOD)
+    doc["features"][2]["properties"]["coverage_radius_m"] = radius
+    field = tmp_path / "field.geojson"
+    field.write_text(json.dumps(doc))
+    line = one_error(["validate", str(field)])
+    assert line.startswith("error: feature 2 ('B'): coverage_radius_m"), line
+    assert words in line, line

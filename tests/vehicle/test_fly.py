@@ -263,3 +263,18 @@ def test_another_mode_is_no_confirmation() -> None:
     v.on_command = brakes  # type: ignore[method-assign]
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode BRAKE)" in log.outcome.abort_detail
+
+
+def test_px4_showing_land_after_rtl_is_no_confirmation() -> None:
+    v = FakeVehicle("px4")
+    real = v.on_command
+
+    async def lands(command, p):
+        res = await real(command, p)
+        if command == 176 and v.in_air:
+            v.heartbeat.custom_mode = PX4_LAND
+        return res
+
+    v.on_command = lands  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode LAND)" in log.outcome.abort_detail

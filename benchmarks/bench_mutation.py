@@ -174,9 +174,16 @@ def _equivalent(module: str, source_lines: list[str], spans, op: str, pos: tuple
     return None
 
 
-def _prune(db: Path, module: str, lines: list[str], spans, res: Result) -> None:
+def _mechanical(lines: list[str], spans, op: str, pos: tuple[int, int]) -> str | None:
+    """The equivalences that hold by construction (annotations, ==/is, frozen), not argued ones."""
+    return _equivalent("", lines, spans, op, pos)
+
+
+def _prune(db: Path, module: str, lines: list[str], spans, res: Result, argued_only: bool) -> None:
     """Take out of the session, before anything runs, the mutants equivalent by construction
-    (counted as equivalent) and those outside the module's rooms (ONLY: not counted at all)."""
+    (counted as equivalent) and those outside the module's rooms (ONLY: not counted at all).
+    Argued mutants do run: an argument holds only for a mutant the tests do not kill. With
+    `argued_only`, only the argued mutants run (to check that each argument is still needed)."""
     only = ONLY.get(module)
     con = sqlite3.connect(db)
     with con:
@@ -188,7 +195,12 @@ def _prune(db: Path, module: str, lines: list[str], spans, res: Result) -> None:
             if only is not None and definition not in only:
                 drop.append(job)
                 continue
-            why = _equivalent(module, lines, spans, op, (row, col))
+            if argued_only:
+                argued = _equivalent(module, lines, spans, op, (row, col))
+                if not argued or _mechanical(lines, spans, op, (row, col)):
+                    drop.append(job)
+                continue
+            why = _mechanical(lines, spans, op, (row, col))
             if why:
                 res.total += 1
                 res.equivalent.append(f"{row}: {op}: {why}")
@@ -199,7 +211,7 @@ def _prune(db: Path, module: str, lines: list[str], spans, res: Result) -> None:
     con.close()
 
 
-def run_module(module: str, tests: list[str], timeout_s: float) -> Result:
+def run_module(module: str, tests: list[str], timeout_s: float, argued_only: bool = False) -> Result:
     t0 = time.perf_counter()
     res = Result(module)
     with tempfile.TemporaryDirectory(prefix="mutation-") as tmp:
@@ -227,7 +239,7 @@ def run_module(module: str, tests: list[str], timeout_s: float) -> Result:
         source = (clone / module).read_text()
         lines = source.splitlines()
         spans = _annotation_spans(source)
-        _prune(db, module, lines, spans, res)
+        _prune(db, module, lines, spans, res, argued_only)
         subprocess.run([cr, "exec", str(cfg), str(db)], cwd=clone, check=True, capture_output=True)
         dump = subprocess.run([cr, "dump", str(db)], cwd=clone, check=True, capture_output=True, text=True)
         for row in dump.stdout.splitlines():
@@ -263,12 +275,17 @@ def main() -> None:
     ap.add_argument("--modules", default="", help="comma-separated subset of MODULES (paths)")
     ap.add_argument("-j", "--jobs", type=int, default=2, help="modules mutated at once")
     ap.add_argument("--timeout-s", type=float, default=300.0, help="per mutant test run")
+    ap.add_argument(
+        "--argued-only",
+        action="store_true",
+        help="run only the mutants ARGUED calls equivalent (each must survive)",
+    )
     a = ap.parse_args()
     chosen = [m for m in MODULES if not a.modules or m in a.modules.split(",")]
     if shutil.which("cosmic-ray") is None:
         sys.exit('error: cosmic-ray is not installed: pip install -e ".[mutation]"')
     with ThreadPoolExecutor(max(1, a.jobs)) as pool:
-        results = list(pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s), chosen))
+        results = list(pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s, a.argued_only), chosen))
     print("| module | mutants | equivalent | killed | survived | kill rate | target 90 % | minutes |")
     print("|---|---|---|---|---|---|---|---|")
     for r in results:

@@ -72,6 +72,7 @@ ONLY: dict[str, tuple[str, ...]] = {
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
+GEOJSON = "gcs_planner/field/geojson.py"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
 LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
@@ -117,6 +118,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, 'action == "hold"', "Eq_LtE"): "of rtl, land and hold only 'hold' is <= 'hold'",
     (FLY, "not self.s.connected and self.s.lost_since", "ReplaceAndWithOr"): "connected and lost_since "
     "change together (lost: False and a time; back: True and None), so either test alone decides",
+    (GEOJSON, "if len(pos) > 2", "Gt_NotEq"): "a position of fewer than 2 values was refused above: "
+    "!= 2 is > 2",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "

@@ -183,3 +183,23 @@ def test_a_bad_coverage_radius_names_its_feature(tmp_path: Path, radius, words: 
     line = one_error(["validate", str(field)])
     assert line.startswith("error: feature 2 ('B'): coverage_radius_m"), line
     assert words in line, line
+
+
+@pytest.mark.parametrize("coords", [5, "x", [1.0], [], {"lon": 1}, [LON0, "2.8"]])
+def test_a_position_that_is_not_one(tmp_path: Path, coords) -> None:
+    doc = copy.deepcopy(GOOD)
+    doc["features"][2]["geometry"]["coordinates"] = coords
+    field = tmp_path / "field.geojson"
+    field.write_text(json.dumps(doc))
+    assert one_error(["validate", str(field)]).startswith("error: feature 2 ('B'): ")
+
+
+def test_the_swap_hint_only_where_a_swap_fits(tmp_path: Path) -> None:
+    for lon, lat, hint in [(LAT0, LON0, True), (90.5, 101.0, False), (90.0, 101.0, True)]:
+        doc = copy.deepcopy(GOOD)
+        doc["features"][2]["geometry"]["coordinates"] = [lon, lat]
+        field = tmp_path / "field.geojson"
+        field.write_text(json.dumps(doc))
+        line = one_error(["validate", str(field)])
+        assert line.startswith(f"error: feature 2 ('B'): latitude {lat!r} outside [-90, 90]"), line
+        assert ("looks like [lat, lon]" in line) == hint, line

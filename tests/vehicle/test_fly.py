@@ -13,6 +13,7 @@ import asyncio
 import os
 import signal
 import time
+from types import SimpleNamespace
 
 import pytest
 from fakevehicle import (
@@ -82,7 +83,15 @@ def fly(v: FakeVehicle, on_abort: str = "rtl", interrupt=None, delay_s: float = 
             return await fly_mission(
                 v,  # type: ignore[arg-type]
                 ref,
-                FlyOptions(on_abort=on_abort, arm_timeout_s=5, abort_timeout_s=5, mode_timeout_s=1.5, **opts),
+                FlyOptions(
+                    **{
+                        "on_abort": on_abort,
+                        "arm_timeout_s": 5,
+                        "abort_timeout_s": 5,
+                        "mode_timeout_s": 1.5,
+                        **opts,
+                    }
+                ),
                 display,
                 FlightStatus(),
             )
@@ -213,8 +222,9 @@ def test_a_loss_still_open_at_the_end_is_counted() -> None:
 
     t0 = time.monotonic()
     log, _ = fly(v, "rtl", interrupt=drop)
-    ((_, lost_s),) = log.outcome.link_losses
+    ((at_s, lost_s),) = log.outcome.link_losses
     assert 0.5 - 0.05 < lost_s <= time.monotonic() - marks["lost"], lost_s
+    assert 0.0 < at_s < marks["lost"] - t0 + 0.05, at_s  # from the start of the watch
     assert time.monotonic() - t0 < 10
 
 
@@ -278,3 +288,44 @@ def test_px4_showing_land_after_rtl_is_no_confirmation() -> None:
     v.on_command = lands  # type: ignore[method-assign]
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode LAND)" in log.outcome.abort_detail
+
+
+def test_an_ignored_hold_is_not_confirmed_and_the_command_is_tried_three_times() -> None:
+    v = FakeVehicle("ardupilot")
+    real = v.on_command
+    tries: list[int] = []
+
+    async def ignores(command, p):
+        if command == 176 and v.in_air:
+            tries.append(1)
+            return -1  # no ACK; the vehicle stays in AUTO
+        return await real(command, p)
+
+    v.on_command = ignores  # type: ignore[method-assign]
+    log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert len(tries) == 3
+    assert log.outcome.abort_detail == "HOLD commanded (no ACK), mode change NOT confirmed (mode AUTO)"
+
+
+def test_landed_means_on_the_ground_and_disarmed() -> None:
+    """Disarmed but still in the air is not landed; on the ground but armed is not done yet."""
+    v = FakeVehicle("px4")
+
+    def cut_motors() -> None:  # disarmed in the air (a failsafe), never on the ground
+        v._set_armed(False)
+
+    v._touch_down = cut_motors  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5, abort_timeout_s=1.0)
+    assert log.outcome.abort_detail.endswith("; NOT yet landed (stopped watching)")
+    assert not log.outcome.abort_confirmed
+
+    v = FakeVehicle("ardupilot")
+
+    def land_then_disarm() -> None:
+        v.in_air = False
+        v.landed.set(SimpleNamespace(name="ON_GROUND"))
+        asyncio.get_running_loop().call_later(1.0, v._set_armed, False)
+
+    v._touch_down = land_then_disarm  # type: ignore[method-assign]
+    log, _ = fly(v, "land", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert log.outcome.abort_confirmed and log.outcome.disarmed

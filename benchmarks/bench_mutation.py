@@ -105,6 +105,7 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (TRANSFER, "attempts + 1)", "NumberReplacer"): LAST_TRY,
     (TRANSFER, "STEP_ATTEMPTS + 1)", "NumberReplacer"): LAST_TRY,
     (TRANSFER, "if len(ver.mismatches) > 1", "Gt_NotEq"): "reached only with a mismatch: len >= 1",
+    (TRANSFER, 'if v.autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,
     (TRANSFER, "if attempt == attempts", "Eq_GtE"): "attempt never exceeds attempts",
     (TRANSFER, "if attempt == STEP_ATTEMPTS", "Eq_GtE"): "attempt never exceeds STEP_ATTEMPTS",
     (TRANSFER, "), 10)", "NumberReplacer"): TIMEOUT,

@@ -235,7 +235,18 @@ def test_two_mismatches_are_counted_and_the_dialect_checked() -> None:
     with pytest.raises(UploadFailed) as err:
         run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
     assert " (+2 more); the vehicle's mission was cleared" in str(err.value)
+    assert str(err.value).startswith("verification failed: mission item 1: param1 ")  # the first one
     assert len(err.value.verification.mismatches) == 3
+
+    def two(t: int, got: list) -> None:
+        if t == 0:
+            got[1].param1 += 1
+            got[2].z += 1
+
+    v.mission.corrupt = two
+    with pytest.raises(UploadFailed) as err:
+        run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]
+    assert " (+1 more); the vehicle's mission was cleared" in str(err.value)
     v.mission.corrupt = lambda t, got: got[1].__setattr__("param1", got[1].param1 + 1) if t == 0 else None
     with pytest.raises(UploadFailed) as err:
         run(upload_and_verify(v, mission("px4"), lambda _s: None))  # type: ignore[arg-type]

@@ -203,3 +203,31 @@ def test_the_swap_hint_only_where_a_swap_fits(tmp_path: Path) -> None:
         line = one_error(["validate", str(field)])
         assert line.startswith(f"error: feature 2 ('B'): latitude {lat!r} outside [-90, 90]"), line
         assert ("looks like [lat, lon]" in line) == hint, line
+
+
+def test_the_cuts_of_names_and_coordinates_and_which_degree_is_out(tmp_path: Path) -> None:
+    field = tmp_path / "field.geojson"
+    doc, _ = broken("swapped")
+    doc["features"][1]["properties"]["name"] = "N" * 59  # its repr is 61 characters: cut
+    field.write_text(json.dumps(doc))
+    assert one_error(["validate", str(field)]).startswith("error: feature 1 ('" + "N" * 55 + "...'): ")
+    doc["features"][1]["properties"]["name"] = "N" * 58  # 60: shown whole
+    field.write_text(json.dumps(doc))
+    assert one_error(["validate", str(field)]).startswith("error: feature 1 ('" + "N" * 58 + "'): ")
+    doc = copy.deepcopy(GOOD)
+    coords = ["x" * 100]
+    doc["features"][2]["geometry"]["coordinates"] = coords
+    field.write_text(json.dumps(doc))
+    line = one_error(["validate", str(field)])
+    assert line.endswith("got " + json.dumps(coords)[:60]), line
+    doc["features"][2]["geometry"]["coordinates"] = [LON0, 90.5]
+    field.write_text(json.dumps(doc))
+    assert "latitude 90.5 outside [-90, 90]" in one_error(["validate", str(field)])
+
+
+def test_the_start_altitude_is_read(tmp_path: Path) -> None:
+    from gcs_planner.field.geojson import parse_field
+
+    doc = copy.deepcopy(GOOD)
+    doc["features"][0]["geometry"]["coordinates"] = [LON0, LAT0, 12.5]
+    assert parse_field(json.dumps(doc)).start_amsl_m == 12.5

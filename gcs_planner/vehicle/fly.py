@@ -41,6 +41,7 @@ MAV_CMD_MISSION_START = 300
 # abort action -> (PX4 (main, sub), ArduCopter mode). ArduCopter "hold" is BRAKE: its LOITER is
 # a pilot-throttle mode that descends with the sticks centred at minimum throttle (measured).
 ABORT_MODES = {"rtl": ((4, 5), 6), "land": ((4, 6), 9), "hold": ((4, 3), 17)}
+ARMED_SHOWN_S = 3.0  # wall s for the heartbeat to show an accepted arm (sent at 1 Hz)
 ARM_WORDS = ("arm", "prearm", "preflight", "denied", "fail", "not ready")
 
 
@@ -50,6 +51,7 @@ class FlyOptions:
     arm_timeout_s: float = 90.0  # pre-arm after boot takes ~40 s on ArduCopter at 1x
     monitor_timeout_s: float | None = None  # wall s; None = watch until landed (real vehicles)
     abort_timeout_s: float = 600.0  # wall s to confirm the abort (mode change, then landed)
+    mode_timeout_s: float = 10.0  # wall s for the heartbeat to show the abort mode
     speedup: float = 1.0  # only for the ETA in wall seconds
     home_tolerance_m: float = 5.0  # the vehicle must still stand this close to the start to arm
 
@@ -256,6 +258,9 @@ async def _arm(v: Vehicle, w: _Watch, opts: FlyOptions, display: Display) -> Non
     while True:
         res = await v.command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
         if res == 0:
+            # the ACK comes before the heartbeat that shows it armed (1 Hz): without this wait
+            # the start would take the vehicle for disarmed and arm (re-select the mode) again
+            await _wait(lambda: w.armed, ARMED_SHOWN_S)
             return
         result = MAV_RESULT_NAMES.get(res, "no ACK")
         reason = w.arm_reason() or result
@@ -326,7 +331,7 @@ async def _abort(
         if res == 0:
             break
     stop.clear()
-    confirmed = await _wait(lambda: _mode_is(v, action) or stop.is_set(), 10)
+    confirmed = await _wait(lambda: _mode_is(v, action) or stop.is_set(), opts.mode_timeout_s)
     if not confirmed or stop.is_set():
         ack = MAV_RESULT_NAMES.get(res, "no ACK")
         o.abort_detail = f"{action.upper()} commanded ({ack}), mode change NOT confirmed (mode {w.mode()})"

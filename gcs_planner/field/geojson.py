@@ -236,7 +236,7 @@ def parse_field(text: str, fix: bool = False, source: str = "field") -> Field:
 
 def _position(pos: Any, who: str, problems: list[str]) -> tuple[float, float, float | None] | None:
     """A GeoJSON position [lon, lat(, alt)] checked for range; None (and a problem) if bad."""
-    if not isinstance(pos, list | tuple) or len(pos) < 2 or not all(_is_number(v) for v in pos[:3]):
+    if not isinstance(pos, list | tuple) or len(pos) < 2 or not all(_is_number(v) for v in pos):
         problems.append(f"{who}: coordinates must be [lon, lat] numbers, got {json.dumps(pos)[:60]}")
         return None
     lon, lat = float(pos[0]), float(pos[1])

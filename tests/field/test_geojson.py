@@ -113,3 +113,15 @@ def test_show_writes_png(tmp_path: Path) -> None:
     res = run_cli("show", str(MISSIONS / "scenario2.geojson"), "-o", str(out))
     assert res.returncode == 0, res.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("extra", [["x"], [None], [1.0, "m"]])
+def test_every_value_of_a_position_is_a_number(extra: list) -> None:
+    """RFC 7946: a position is an array of numbers; a value past the altitude is no exception."""
+    doc = json.loads((HERE / "corpus" / "good_small.geojson").read_text())
+    pos = doc["features"][1]["geometry"]["coordinates"]
+    doc["features"][1]["geometry"]["coordinates"] = [pos[0], pos[1], 0.0, *extra]
+    with pytest.raises(FieldError, match=r"feature 1 .*coordinates must be \[lon, lat\] numbers"):
+        parse_field(json.dumps(doc))
+    doc["features"][1]["geometry"]["coordinates"] = [pos[0], pos[1], 0.0, 7.0]  # four numbers: fine
+    parse_field(json.dumps(doc))

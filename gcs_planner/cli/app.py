@@ -50,10 +50,14 @@ class Terminated(KeyboardInterrupt):
     exit_code = 128 + signal.SIGTERM
 
 
+SIGTERM_SEEN: list[bool] = []  # Typer turns a KeyboardInterrupt outside the commands into a silent 130
+
+
 def handle_sigterm() -> None:
     """Make SIGTERM behave like SIGINT (the default would end the process without any cleanup)."""
 
     def raise_terminated(_signum: int, _frame: object) -> None:
+        SIGTERM_SEEN.append(True)
         raise Terminated
 
     with contextlib.suppress(ValueError, AttributeError):  # not the main thread / no SIGTERM

@@ -48,7 +48,12 @@ def main() -> None:
         register(sys.argv[1:])
     except KeyboardInterrupt as exc:
         stopped_while_loading(exc)
-    _app.app(prog_name="gcs-plan")
+    try:
+        _app.app(prog_name="gcs-plan")
+    except SystemExit as exc:
+        if exc.code == 130 and _app.SIGTERM_SEEN:  # SIGTERM while Typer parsed, outside every command
+            stopped_while_loading(_app.Terminated())
+        raise
 
 
 def __getattr__(name: str) -> Any:

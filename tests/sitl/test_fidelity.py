@@ -80,6 +80,11 @@ KNOWN: dict[str, dict[str, Any]] = {
         # altitude noise of +-1.5 m) and the land detector. Within 25 % of the real one's run.
         "flight_tolerance": 0.25,
         "may_halve": False,
+        # The real PX4 queues MISSION_ITEM_REACHED and sends the newest from its next stream
+        # update: the fly-through waypoint before an RTL item, done in the same instant, came
+        # as [0, 2] in the helper's runs and as [0, 1, 2] in both loaded CI runs of 2026-12-16.
+        # The bundled one sends the newest only ([0, 2]); the real one may add such an item.
+        "reached_may_add_merged": True,
     },
     "ardupilot": {
         "capped_streams": set(),
@@ -93,6 +98,7 @@ KNOWN: dict[str, dict[str, Any]] = {
         # boot; the bundled one reports neither as enabled. Compared without them.
         "sensor_bits_vary": mav.MAV_SYS_STATUS_GEOFENCE | mav.MAV_SYS_STATUS_LOGGING,
         "flight_tolerance": 0.15,
+        "reached_may_add_merged": False,
         # With both vehicles and their clients busy on this 2-core machine, the real one sent one
         # of the requested streams at exactly half the rate in some runs (GPS_RAW_INT in one,
         # GLOBAL_POSITION_INT in another; all at 2.06 Hz in a quiet probe), most likely because
@@ -618,8 +624,15 @@ def _phases(modes: list[tuple[str, bool, int]], times: list[float]) -> list[tupl
 
 def _compare_flight(kind: str, real_f: dict[str, Any], sim_f: dict[str, Any]) -> None:
     assert real_f["landed"] and sim_f["landed"], (real_f, sim_f)
-    for key in ("acks", "reached", "landed_states"):
+    for key in ("acks", "landed_states"):
         assert sim_f[key] == real_f[key], f"{key}: sim {sim_f[key]} != real {real_f[key]}"
+    sim_r, real_r = list(sim_f["reached"]), list(real_f["reached"])
+    if sim_r != real_r and KNOWN[kind]["reached_may_add_merged"]:
+        # each item only the real one reported was done together with the next (KNOWN)
+        extra = [x for x in real_r if x not in sim_r]
+        assert _subsequence(sim_r, real_r) and all(x + 1 in sim_r for x in extra), (sim_r, real_r)
+    else:
+        assert sim_r == real_r, f"reached: sim {sim_r} != real {real_r}"
     real_mc, sim_mc = real_f["mission_current"], sim_f["mission_current"]
     if (
         real_f["modes"][-1][0] == "AUTO.MISSION" != sim_f["modes"][-1][0]

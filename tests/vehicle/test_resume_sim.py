@@ -66,11 +66,11 @@ def test_resume_plans_from_where_the_vehicle_stands(tmp_path: Path, monkeypatch:
     """The vehicle came down 36 m from the start for its battery change: the rest is planned from
     its home, round the wall, and flown."""
     import numpy as np
+    from ports import claim_udp_port
 
     from gcs_planner.field.frame import Frame
     from gcs_planner.field.geojson import load_field
     from sitl import SimConfig, SimVehicle
-    from tests.vehicle.test_upload_sim import free_port
 
     field = tmp_path / "wall.geojson"
     field.write_text(FIELD)
@@ -82,7 +82,7 @@ def test_resume_plans_from_where_the_vehicle_stands(tmp_path: Path, monkeypatch:
     (rec / "flight.json").write_text(json.dumps({"checkpoints": cps}))
     fld = load_field(field)
     lat, lon = Frame(fld.start.lat, fld.start.lon).latlon(np.array([[-20.0, -30.0]]))[0]
-    port = free_port()
+    port = claim_udp_port()
     sim = SimVehicle(
         SimConfig(home=(float(lat), float(lon), 0.0), speedup=20, udp_target=("127.0.0.1", port))
     )

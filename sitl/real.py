@@ -65,11 +65,28 @@ class RealSitl:
                 with contextlib.suppress(ProcessLookupError):
                     os.killpg(self.process.pid, signal.SIGKILL)
                 self.process.wait(timeout=timeout_s)
+        self._reap_group(timeout_s)
         if self._lock is not None:
             self._lock.close()
             self._lock = None
         if not self._keep:
             shutil.rmtree(self.workdir, ignore_errors=True)
+
+    def _reap_group(self, timeout_s: float) -> None:
+        """The leader's exit is not the group's: PX4's module clients (px4-<module>, started by
+        its rcS) may outlive it by a moment, or keep running; wait for them, then SIGKILL them."""
+        for last in (False, True):
+            deadline = time.monotonic() + timeout_s
+            while time.monotonic() < deadline:
+                try:
+                    os.killpg(self.process.pid, 0)
+                except ProcessLookupError:
+                    return
+                time.sleep(0.05)
+            if last:
+                return  # only zombies left that nobody reaps: nothing more a signal can do
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.process.pid, signal.SIGKILL)
 
     def log_tail(self, lines: int = 30) -> str:
         try:

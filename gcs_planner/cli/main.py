@@ -46,14 +46,14 @@ def main() -> None:
     _app.handle_sigterm()
     try:
         register(sys.argv[1:])
-    except KeyboardInterrupt as exc:
+        try:
+            _app.app(prog_name="gcs-plan")
+        except SystemExit as exc:
+            if exc.code == 130 and _app.SIGTERM_SEEN:  # SIGTERM while Typer parsed, outside the commands
+                stopped_while_loading(_app.Terminated())
+            raise
+    except KeyboardInterrupt as exc:  # while the commands load, or between Typer and a command
         stopped_while_loading(exc)
-    try:
-        _app.app(prog_name="gcs-plan")
-    except SystemExit as exc:
-        if exc.code == 130 and _app.SIGTERM_SEEN:  # SIGTERM while Typer parsed, outside every command
-            stopped_while_loading(_app.Terminated())
-        raise
 
 
 def __getattr__(name: str) -> Any:

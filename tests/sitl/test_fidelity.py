@@ -104,7 +104,7 @@ KNOWN: dict[str, dict[str, Any]] = {
         # GLOBAL_POSITION_INT in another; all at 2.06 Hz in a quiet probe), most likely because
         # ArduPilot skips a message when its port's tx space is short (HAVE_PAYLOAD_SPACE) and
         # sends it at the next interval. The bundled one never runs short. Real: the asked rate
-        # or half of it.
+        # or half of it; once (CI, two test workers) EXTENDED_SYS_STATE did not come at all.
         "may_halve": True,
     },
 }  # fmt: skip
@@ -249,12 +249,17 @@ def test_rate_requests(pair: tuple[Side, Side]) -> None:
     (r_acks, r_rates, r_iv), (s_acks, s_rates, s_iv) = on_both(pair, ask)
     assert s_acks == r_acks
     may_halve = KNOWN[pair[0].kind]["may_halve"]
+    starved: list[str] = []
     for name in TOOL_STREAMS.values():
         if name != "STATUSTEXT":
             real_hz, sim_hz = r_rates.get(name, 0.0), s_rates.get(name, 0.0)
             if may_halve and real_hz > 0 and _close(2 * real_hz, sim_hz) and _close(sim_hz, 2.0):
                 continue  # the real one short of tx space (KNOWN)
+            if may_halve and real_hz == 0.0 and _close(sim_hz, 2.0):
+                starved.append(name)  # short of tx space for the whole window (KNOWN)
+                continue
             assert _close(sim_hz, real_hz), (name, real_hz, sim_hz, r_rates, s_rates)
+    assert len(starved) <= 1, (starved, r_rates, s_rates)  # one stream at most, as seen
     assert s_iv == r_iv
 
 

@@ -606,9 +606,6 @@ class ArduCopterAutopilot(Autopilot):
             return
         self.info(f"Mission: {it.seq} {_TYPE_NAMES.get(it.command, '?')}")
 
-    def do_item_done(self, it: MissionItem) -> None:
-        self.reached(it.seq)
-
     def nav_item_done(self, it: MissionItem) -> None:
         """Reached for the takeoff and the waypoints ("Reached command #N" for waypoints)."""
         if it.command == NAV_TAKEOFF:

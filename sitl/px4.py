@@ -503,17 +503,11 @@ class Px4Autopilot(Autopilot):
         if it.command == NAV_TAKEOFF:
             self.info(f"Climb to {it.z:.1f} meters above home")
 
-    def do_item_done(self, it: MissionItem) -> None:
-        self._reached(it.seq)
-
     def nav_item_done(self, it: MissionItem) -> None:
         if it.command == NAV_TAKEOFF:
             self.climbing = False
             self.dirty.add("EXTENDED_SYS_STATE")
-        self._reached(it.seq)
-
-    def _reached(self, seq: int) -> None:
-        self.reached(seq)
+        self.reached(it.seq)
 
     def reached_sent(self, seq: int | None) -> None:
         """PX4 repeats the last reached item at 1 Hz for a while."""
@@ -528,7 +522,7 @@ class Px4Autopilot(Autopilot):
 
     def mission_rtl(self, it: MissionItem) -> None:
         """An RTL item ends the mission: PX4 reports it reached and switches to RTL mode."""
-        self._reached(it.seq)
+        self.reached(it.seq)
         self.info("Mission finished, loitering")
         self.run.state = M.MISSION_STATE_COMPLETE
         self.set_mode_value(Mode.RTL)
@@ -701,7 +695,7 @@ class Px4Autopilot(Autopilot):
             if self.mode == Mode.MISSION and self.mission_land:
                 self.run.state = M.MISSION_STATE_COMPLETE
                 self.info("Mission finished, landed")
-                self._reached(self.run.seq)
+                self.reached(self.run.seq)
             elif self.mode == Mode.LAND and self.run.state == M.MISSION_STATE_ACTIVE:
                 self.run.state = M.MISSION_STATE_COMPLETE
             self.dirty.add("MISSION_CURRENT")

@@ -299,9 +299,10 @@ class Autopilot:
     # -- task queue ------------------------------------------------------------------------------
 
     def do(self, tasks: Iterable[Task]) -> None:
-        """Replace what the vehicle is doing; a moving vehicle brakes first."""
+        """Replace what the vehicle is doing; a moving vehicle brakes first. A takeoff cut short
+        (RTL during the climb) is over: without this the vehicle never disarmed after landing."""
         self.tasks = deque(tasks)
-        self.landing = False
+        self.landing = self.climbing = False
         self._start_task()
 
     def then(self, tasks: Iterable[Task]) -> None:

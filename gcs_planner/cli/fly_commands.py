@@ -19,8 +19,12 @@ SourceArg = Annotated[
     Path, typer.Argument(help="Field GeoJSON (planned now) or a .plan / .waypoints to fly as it is.")
 ]
 ConnectOpt = Annotated[
-    str | None,
-    typer.Option("--connect", help="MAVSDK URL, e.g. udpin://0.0.0.0:14540, tcpout://127.0.0.1:5760."),
+    list[str] | None,
+    typer.Option(
+        "--connect",
+        help="MAVSDK URL, e.g. udpin://0.0.0.0:14540, tcpout://127.0.0.1:5760; with --vehicles K, "
+        "once per vehicle, in vehicle order.",
+    ),
 ]
 SitlOpt = Annotated[
     str | None,
@@ -56,7 +60,11 @@ ArmTimeoutOpt = Annotated[
 NoLiveOpt = Annotated[bool, typer.Option("--no-live", help="Plain line output instead of the live panel.")]
 SpeedupOpt = Annotated[
     float | None,
-    typer.Option("--speedup", help="--sitl: simulation speed-up (default: bundled 20, px4 4, ardupilot 10)."),
+    typer.Option(
+        "--speedup",
+        help="--sitl: simulation speed-up (default: bundled 20, px4 4, ardupilot 10); with --connect to a "
+        "simulator you started, its speed-up (ETAs and a fleet's takeoff slots are scaled by it).",
+    ),
 ]
 SortieOpt = Annotated[
     int | None,
@@ -155,7 +163,9 @@ def resume(
         return
     if opts["output"] is None:
         opts["output"] = record.parent / f"{record.name}-resume"
-    home = _vehicle_home(done.field, opts) if opts["connect"] is not None else None
+    if len(opts["connect"] or []) > 1:
+        raise OptionError("--connect: resume flies one vehicle; give one URL")
+    home = _vehicle_home(done.field, opts) if opts["connect"] else None
     fly_source(done.field, opts, only=left, resumes=done.link(), home=home)
 
 
@@ -173,7 +183,11 @@ def _vehicle_home(field: Path, opts: dict[str, Any]) -> tuple[float, float, floa
 
     home = asyncio.run(
         vehicle_home(
-            opts["connect"], opts["connect_timeout_s"], opts["ready_timeout_s"], opts["autopilot"], typer.echo
+            opts["connect"][0],
+            opts["connect_timeout_s"],
+            opts["ready_timeout_s"],
+            opts["autopilot"],
+            typer.echo,
         )
     )
     start = load_field(field).start
@@ -192,8 +206,8 @@ def fly_source(
     home: tuple[float, float, float] | None = None,
 ) -> None:
     """`upload` (and `resume`, over the checkpoints `only`): checks, plan, then the flight sequence."""
-    connect, sitl, output, start = (
-        opts.pop("connect"),
+    connects, sitl, output, start = (
+        list(opts.pop("connect") or []),
         opts.pop("sitl"),
         opts.pop("output"),
         opts.pop("start"),
@@ -212,7 +226,7 @@ def fly_source(
         run_upload,
     )
 
-    if (connect is None) == (sitl is None):
+    if bool(connects) == (sitl is not None):
         raise OptionError("pass exactly one of --connect URL or --sitl [px4|ardupilot]")
     if sitl is not None and sitl not in SITL_TARGETS:
         raise OptionError(f"--sitl: {sitl!r} is not one of px4, ardupilot (or nothing: the bundled vehicle)")
@@ -234,11 +248,14 @@ def fly_source(
     dialect = autopilot or (sitl if sitl in ("px4", "ardupilot") else "px4")
     mission_options = mission_from_args(opts, dialect)
     check_options(opts)
-    if opts.get("vehicles", 1) > 1 and sitl != "bundled":
+    vehicles = opts.get("vehicles", 1)
+    if connects and len(connects) != vehicles:
         raise OptionError(
-            "--vehicles: upload flies a fleet on the bundled simulator only (--sitl); for real vehicles "
-            "plan it and upload each mission-v<k>.plan with its own --connect"
+            f"--connect: {len(connects)} URL(s) given for {vehicles} vehicle(s) (--vehicles); "
+            "give one --connect per vehicle"
         )
+    if len(set(connects)) < len(connects):
+        raise OptionError("--connect: the same URL twice; each vehicle needs its own connection")
     if sortie is not None:
         checks.integer("--sortie", sortie, 1, 10_000)
         if opts["endurance_s"] is None:
@@ -250,7 +267,7 @@ def fly_source(
     suffix = source.suffix.lower()
     job = UploadJob(
         source=source,
-        url=connect or "",
+        url=connects[0] if connects else "",
         out_dir=output or Path("out") / f"{_record_prefix(sitl)}-{source.stem}",
         start=start or sitl is not None,
         on_abort=on_abort,
@@ -260,7 +277,7 @@ def fly_source(
         arm_timeout_s=arm_timeout_s,
         live=not no_live,
         forced=autopilot,
-        speedup=(speedup or 20.0) if sitl == "bundled" else 1.0,
+        speedup=(speedup or 20.0) if sitl == "bundled" else (speedup or 1.0),
         echo=typer.echo,
         confirm=None if yes else _confirm,
         resumes=resumes,
@@ -279,8 +296,8 @@ def fly_source(
             f"path {p.length_m:.1f} m "
             f"in {planned.elapsed_s:.1f} s"
         )
-        if opts.get("vehicles", 1) > 1:
-            _fly_fleet(job, planned, mission_options, dialect, opts, sitl, autopilot)
+        if vehicles > 1:
+            _fly_fleet(job, planned, mission_options, dialect, opts, sitl, connects, speedup)
             return
         _plan_sorties(job, planned, mission_options, dialect, opts, sortie)
     elif suffix in (".plan", ".waypoints"):
@@ -310,15 +327,18 @@ def _fly_fleet(
     dialect: str,
     opts: dict[str, Any],
     sitl: str | None,
-    forced: str | None,
+    connects: list[str],
+    speedup: float | None,
 ) -> None:
-    """upload --vehicles K --sitl: K bundled vehicles, each its route at its layer, flown at once
-    (each uploaded and verified on its own connection, started at its sequenced takeoff time)."""
+    """upload --vehicles K: each vehicle its route at its layer, all uploaded and verified on their
+    own connections, then flown at once from their sequenced takeoff times, on one display."""
     import dataclasses
+    import json
 
     from gcs_planner.cli.args import fleet_from_args
     from gcs_planner.cli.plan_commands import _echo_fleet
-    from gcs_planner.vehicle.fleet_upload import run_sitl_fleet
+    from gcs_planner.mission.files import write_atomic
+    from gcs_planner.vehicle import fleet_upload
 
     fm = fleet_from_args(planned, mopts, dialect, opts)
     _echo_fleet(fm)
@@ -340,10 +360,33 @@ def _fly_fleet(
             dataclasses.replace(
                 job, route=routes[0], out_dir=job.out_dir / f"vehicle-{k}", echo=echo, live=False,
                 plan_summary=summary, map_page=_map_page(job.source, None), confirm=None,
+                url=connects[k - 1] if connects else "",
             )
         )  # fmt: skip
-    typer.echo(f"record directory: {job.out_dir} (vehicle-<k>/)")
-    results = run_sitl_fleet(jobs, forced or "px4", list(fm.deconfliction.takeoff_at_s))
+    typer.echo(f"record directory: {job.out_dir} (vehicle-<k>/, fleet.json)")
+    takeoffs = list(fm.deconfliction.takeoff_at_s)
+    if sitl == "bundled":
+        results = fleet_upload.run_sitl_fleet(jobs, job.forced or "px4", takeoffs, job.live)
+    elif sitl is not None:
+        results = fleet_upload.run_real_sitl_fleet(jobs, sitl, takeoffs, job.live, speedup)
+    else:
+        results = fleet_upload.run_connected_fleet(jobs, takeoffs, job.live)
+    done = fleet_upload.fleet_record(jobs, results, dialect)
+    reached = [n for d in done for n in d.reached]
+    every = sorted(reached) == sorted({n for d in done for n in (*d.reached, *d.missed)})
+    fleet = {
+        "vehicles": [dataclasses.asdict(d) for d in done],
+        "deconfliction": fm.deconfliction.as_dict(),
+        "checkpoints_reached": len(reached),
+        "every_checkpoint_once": every and len(set(reached)) == len(reached),
+    }
+    write_atomic(job.out_dir / "fleet.json", json.dumps(fleet, indent=2) + "\n")
+    for d in done:
+        typer.echo(
+            f"vehicle {d.vehicle}: {d.state}, {len(d.reached)} of {len(d.reached) + len(d.missed)} "
+            f"checkpoints reached (exit {d.exit_code})"
+        )
+    typer.echo(f"wrote {job.out_dir}/fleet.json")
     code = max(r.exit_code for r in results)
     if code:
         raise typer.Exit(code)

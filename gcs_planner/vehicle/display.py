@@ -175,6 +175,115 @@ class LiveDisplay:
         self.live.stop()
 
 
+class FleetDisplay:
+    """One display for a fleet: a row per vehicle (a rich table on a terminal, a line per vehicle
+    every few seconds otherwise) and the vehicles' events, each named by its vehicle. Each flight
+    talks to its own `view(k)`; the display runs from the first flight's start to the last's stop."""
+
+    def __init__(
+        self, statuses: list[FlightStatus], live: bool, every_s: float = 2.0, out: Any = None
+    ) -> None:
+        self.statuses = statuses
+        self.every_s = every_s
+        self.out = out or sys.stdout
+        self.texts: deque[str] = deque(maxlen=8)
+        self._open: set[int] = set()
+        self._last = 0.0
+        self._live: Any = None
+        self._closed = False
+        if live and sys.stdout.isatty():
+            from rich.live import Live
+
+            self._live = Live(self._render(), refresh_per_second=4, transient=False)
+
+    def view(self, k: int) -> Display:
+        """The Display vehicle `k` (1-based) flies with."""
+        return _VehicleView(self, k)
+
+    def _render(self) -> Any:
+        from rich.table import Table
+
+        t = Table(title="gcs-planner fleet", expand=False)
+        for name in ("vehicle", "phase", "item", "checkpoints", "flown / left m", "ETA", "alt m", "gs m/s"):
+            t.add_column(name)
+        for name in ("battery", "mode", "link"):
+            t.add_column(name)
+        for k, s in enumerate(self.statuses, 1):
+            bat = f"{s.battery_pct:.0f} %" if math.isfinite(s.battery_pct) else "-"
+            mode = f"{s.mode}{' armed' if s.armed else ''}"
+            t.add_row(
+                str(k), s.phase, f"{s.current_item}/{s.total_items}",
+                f"{s.checkpoints_done}/{s.checkpoints_total}",
+                f"{s.flown_m:.0f} / {_num(s.remaining_m, '.0f')}", s.eta_text(),
+                _num(s.rel_alt_m, ".1f"), _num(s.ground_speed_m_s, ".1f"), bat, mode,
+                "ok" if s.connected else "[red]LOST[/red]",
+            )  # fmt: skip
+        for text in self.texts:
+            t.add_row("", f"[dim]{text}[/dim]")
+        return t
+
+    def _lines(self) -> None:
+        for k, s in enumerate(self.statuses, 1):
+            print(f"[vehicle {k}] {s.line()}", file=self.out, flush=True)
+
+    def _start(self, k: int) -> None:
+        if not self._open and self._live is not None:
+            self._live.start()
+        self._open.add(k)
+        self._closed = False
+
+    def update(self) -> None:
+        if self._live is not None:
+            self._live.update(self._render())
+            return
+        now = time.monotonic()
+        if now - self._last >= self.every_s:
+            self._last = now
+            self._lines()
+
+    def event(self, k: int, text: str) -> None:
+        line = f"[vehicle {k}] {text}"
+        self.texts.append(line)
+        if self._live is not None:
+            self._live.console.print(line)
+        else:
+            print(line, file=self.out, flush=True)
+
+    def _stop(self, k: int) -> None:
+        self._open.discard(k)
+        if not self._open:
+            self.close()
+
+    def close(self) -> None:
+        """The last picture of every vehicle (also when some never took off), once."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._live is not None:
+            if self._live.is_started:
+                self._live.update(self._render())
+                self._live.stop()
+            return
+        self._lines()
+
+
+class _VehicleView:
+    def __init__(self, fleet: FleetDisplay, k: int) -> None:
+        self.fleet, self.k = fleet, k
+
+    def start(self) -> None:
+        self.fleet._start(self.k)
+
+    def update(self) -> None:
+        self.fleet.update()
+
+    def event(self, text: str) -> None:
+        self.fleet.event(self.k, text)
+
+    def stop(self) -> None:
+        self.fleet._stop(self.k)
+
+
 def make_display(status: FlightStatus, live: bool) -> Display:
     """Live panel only on a real terminal and when not disabled (`--no-live`)."""
     if live and sys.stdout.isatty():

@@ -22,7 +22,7 @@ import json
 import math
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -375,14 +375,38 @@ async def fly_mission(
     status.checkpoints_total = len(ref.checkpoints)
     status.speedup = opts.speedup
     w.start()
-    stop = asyncio.Event()  # set by Ctrl-C
+    with stop_on_signal() as stop:
+        return await _fly(v, w, opts, display, status, stop)
+
+
+@contextlib.contextmanager
+def stop_on_signal() -> Iterator[asyncio.Event]:
+    """An event Ctrl-C (or SIGTERM) sets, for as long as the block runs. The first block open takes
+    the signals for all (a fleet flies several, and holds one open while a takeoff waits its slot);
+    the last one closed gives them back."""
+    stop = asyncio.Event()
     loop = asyncio.get_running_loop()
-    if not _FLYING:  # the first flight in progress takes the signals for all (a fleet flies several)
+    if not _FLYING:
         _SAVED.update({sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)})
         for sig in _SAVED:  # SIGTERM aborts like Ctrl-C: the vehicle is commanded, the report written
             with contextlib.suppress(NotImplementedError, RuntimeError):
                 loop.add_signal_handler(sig, _stop_all)
     _FLYING.append(stop)
+    try:
+        yield stop
+    finally:
+        _FLYING.remove(stop)
+        if not _FLYING:
+            for sig, handler in _SAVED.items():
+                with contextlib.suppress(NotImplementedError, RuntimeError, ValueError, TypeError):
+                    loop.remove_signal_handler(sig)
+                    signal.signal(sig, handler)  # asyncio leaves SIG_DFL behind, not the CLI's handler
+            _SAVED.clear()
+
+
+async def _fly(
+    v: Vehicle, w: _Watch, opts: FlyOptions, display: Display, status: FlightStatus, stop: asyncio.Event
+) -> FlightLog:
     display.start()
     o = w.log.outcome
     try:
@@ -420,13 +444,6 @@ async def fly_mission(
             await asyncio.sleep(0.1)
         await asyncio.sleep(0.3)  # let the last samples arrive
     finally:
-        _FLYING.remove(stop)
-        if not _FLYING:
-            for sig, handler in _SAVED.items():
-                with contextlib.suppress(NotImplementedError, RuntimeError, ValueError, TypeError):
-                    loop.remove_signal_handler(sig)
-                    signal.signal(sig, handler)  # asyncio leaves SIG_DFL behind, not the CLI's handler
-            _SAVED.clear()
         status.mode = w.mode()
         status.phase = "done"
         w.close_open_loss()

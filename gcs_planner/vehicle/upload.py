@@ -8,7 +8,6 @@ mission's home. MAVSDK is imported lazily, so planning commands start fast.
 from __future__ import annotations
 
 import asyncio
-import socket
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -192,16 +191,35 @@ def _go_on(job: UploadJob, k: int) -> bool:
     return job.confirm(ask)
 
 
+@dataclass
+class Prepared:
+    """One mission uploaded and verified on its vehicle, ready to fly (or left there, no --start)."""
+
+    rec: Any  # Recorder of its record directory
+    mission: Any
+    ref: Any  # FlightRef: what the flight is judged against
+    verification: dict[str, Any]
+    out_dir: Path
+
+
 async def _fly_one(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int, battery: Any) -> UploadResult:
     """One mission: record, wait ready, home check, upload + verify, [arm, fly, report]."""
-    from gcs_planner.vehicle.battery import endurance_warning
-    from gcs_planner.vehicle.connect import read_limits, setup_rates, wait_ready
     from gcs_planner.vehicle.display import FlightStatus, make_display
-    from gcs_planner.vehicle.flight_report import build_report, report_lines
-    from gcs_planner.vehicle.fly import FlyOptions, fly_mission
+
+    prep = await prepare(v, job, route, out_dir, k)
+    if not job.start:
+        job.echo("not started (pass --start to fly)")
+        return UploadResult(0, prep.verification, None, out_dir)
+    status = FlightStatus(total_items=len(prep.mission.items))
+    return await launch(v, job, prep, battery, make_display(status, job.live), status)
+
+
+async def prepare(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int = 0) -> Prepared:
+    """Record, wait ready, home check, upload + verify: everything before arming."""
+    from gcs_planner.vehicle.connect import read_limits, setup_rates, wait_ready
     from gcs_planner.vehicle.home_check import check_home
     from gcs_planner.vehicle.record import Recorder
-    from gcs_planner.vehicle.transfer import UploadFailed, clear_all, upload_and_verify, verify_held
+    from gcs_planner.vehicle.transfer import UploadFailed, upload_and_verify
 
     echo = job.echo
     rec = Recorder(out_dir, map_page=job.map_page)
@@ -250,9 +268,20 @@ async def _fly_one(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int, ba
         f"planned flight: {ref.planned.airborne_s:.0f} s airborne, {ref.planned.total_s:.0f} s arm to "
         f"disarm (vehicle seconds; {limits.source} parameters)"
     )
-    if not job.start:
-        echo("not started (pass --start to fly)")
-        return UploadResult(0, ver.as_dict(), None, out_dir)
+    return Prepared(rec, mission, ref, ver.as_dict(), out_dir)
+
+
+async def launch(
+    v: Any, job: UploadJob, prep: Prepared, battery: Any, display: Any, status: Any
+) -> UploadResult:
+    """Re-verify what the vehicle holds, arm, fly, watch to the landing, report."""
+    from gcs_planner.vehicle.battery import endurance_warning
+    from gcs_planner.vehicle.flight_report import build_report, report_lines
+    from gcs_planner.vehicle.fly import FlyOptions, fly_mission
+    from gcs_planner.vehicle.transfer import clear_all, verify_held
+
+    echo, rec, mission, ref, out_dir = job.echo, prep.rec, prep.mission, prep.ref, prep.out_dir
+    page = ", map.html" if job.map_page is not None else ""
     changed = await verify_held(v, mission, echo)
     if changed:
         cleared = await clear_all(v)
@@ -267,8 +296,6 @@ async def _fly_one(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int, ba
     if note:
         echo(f"warning: {note}")
         rec.update(battery_warning=note)
-    status = FlightStatus(total_items=len(mission.items))
-    display = make_display(status, job.live)
     opts = FlyOptions(
         on_abort=job.on_abort,
         arm_timeout_s=job.arm_timeout_s,
@@ -297,7 +324,7 @@ async def _fly_one(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int, ba
     )
     if code == 4:
         echo(f"error: flight not completed: {report['reason'] or 'vehicle did not land and disarm'}")
-    return UploadResult(code, ver.as_dict(), report, out_dir)
+    return UploadResult(code, prep.verification, report, out_dir)
 
 
 def _airborne_s(track: list[Any]) -> float:
@@ -323,36 +350,37 @@ def _monitor_timeout_s(job: UploadJob, mission: Any, dialect: str) -> float:
     return 60.0 + 3.0 * (min(planned, 1e5) + 120.0) / job.speedup
 
 
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def start_bundled(job: UploadJob, mission: Any, autopilot: str, **overrides: Any) -> Any:
+    """The bundled vehicle at the mission's home on a port the OS gave it (bound before anyone
+    is told of it, so no other program can take it in between); the job connects out to it."""
+    from sitl import SimConfig, SimVehicle
+
+    home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
+    cfg = SimConfig(
+        home=home,
+        autopilot=autopilot,
+        speedup=job.speedup,
+        udp_target=None,
+        udp_bind=("127.0.0.1", 0),
+        **overrides,
+    )
+    vehicle = SimVehicle(cfg).start()
+    job.url = f"udpout://127.0.0.1:{vehicle.port}"
+    return vehicle
 
 
 def run_sitl_upload(
     job: UploadJob, autopilot: str, sim_overrides: dict[str, Any] | None = None
 ) -> UploadResult:
     """Start the bundled simulated vehicle at the planned home, run the job against it, stop it."""
-    from sitl import SimConfig, SimVehicle
-
     mission = _mission_for(job, autopilot)
-    port = free_udp_port()
-    home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
-    cfg = SimConfig(
-        home=home,
-        autopilot=autopilot,
-        speedup=job.speedup,
-        udp_target=("127.0.0.1", port),
-        **(sim_overrides or {}),
-    )
-    job.url = f"udpin://127.0.0.1:{port}"
     if job.monitor_timeout_s is None:
         job.monitor_timeout_s = _monitor_timeout_s(job, mission, autopilot)
+    vehicle = start_bundled(job, mission, autopilot, **(sim_overrides or {}))
     job.echo(
-        f"sitl: simulated {autopilot} vehicle at {home[0]:.7f}, {home[1]:.7f}, {home[2]:g} m AMSL, "
-        f"speedup {job.speedup:g}, {job.url}"
+        f"sitl: simulated {autopilot} vehicle at {mission.home_lat:.7f}, {mission.home_lon:.7f}, "
+        f"{mission.home_amsl_m:g} m AMSL, speedup {job.speedup:g}, {job.url}"
     )
-    vehicle = SimVehicle(cfg).start()
     try:
         return asyncio.run(run_upload(job))
     finally:

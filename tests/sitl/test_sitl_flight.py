@@ -120,6 +120,24 @@ def test_px4_rtl_item_lands_and_disarms(sim):
     assert "Disarmed by landing" in v.autopilot.events
 
 
+def test_px4_rtl_during_the_takeoff_climb_lands_and_disarms(sim):
+    """An RTL while the takeoff still climbs (Ctrl-C right after the start): the real PX4 SIH
+    returns, lands and disarms by landing (probed: "RTL: land at destination", "Landing detected",
+    "Disarmed by landing"); the bundled one kept the climb flag and stayed armed on the ground."""
+    v, gcs = sim(speedup=20)
+    items = [
+        (REL, TAKEOFF, 0, 0, 0, math.nan, *HOME[:2], 20),
+        (REL, WP, 0, 0, 0, 0, *offset(100, 0), 20),
+    ]
+    assert upload(gcs, items).type == mav.MAV_MISSION_ACCEPTED
+    _arm_and_start(v, gcs)
+    ap = v.autopilot
+    assert _wait(lambda: ap.climbing and ap.model.state.u > 5, 10.0), v.log_lines[-10:]
+    assert gcs.command(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH).result == mav.MAV_RESULT_ACCEPTED
+    assert _wait(lambda: not ap.armed, 20.0), v.log_lines[-10:]
+    assert "Disarmed by landing" in ap.events and ap.model.state.on_ground
+
+
 def test_ardupilot_rules(sim):
     v, gcs = sim(autopilot="ardupilot", speedup=1, prearm_s=3.0)
     gcs.mav.request_data_stream_send(1, 1, mav.MAV_DATA_STREAM_EXTENDED_STATUS, 4, 1)

@@ -260,6 +260,11 @@ def fly_source(
         checks.integer("--sortie", sortie, 1, 10_000)
         if opts["endurance_s"] is None:
             raise OptionError("--sortie: needs --endurance-s (the sorties are planned from it)")
+        if vehicles > 1:
+            raise OptionError(
+                "--sortie: a fleet flies every vehicle's sorties; for one sortie of one vehicle upload "
+                "its mission-v<k>-<s>.plan from `plan`"
+            )
     if not source.is_file():
         raise OptionError(f"{source}: no such file")
     if output is not None:
@@ -342,10 +347,6 @@ def _fly_fleet(
 
     fm = fleet_from_args(planned, mopts, dialect, opts)
     _echo_fleet(fm)
-    if any(len(rs) > 1 for rs in fm.routes):
-        raise OptionError(
-            "--vehicles with --endurance-s: a fleet's sorties are planned (plan, export), not flown yet"
-        )
     jobs = []
     for k, routes in enumerate(fm.routes, 1):
 
@@ -359,8 +360,9 @@ def _fly_fleet(
         jobs.append(
             dataclasses.replace(
                 job, route=routes[0], out_dir=job.out_dir / f"vehicle-{k}", echo=echo, live=False,
-                plan_summary=summary, map_page=_map_page(job.source, None), confirm=None,
-                url=connects[k - 1] if connects else "",
+                plan_summary=summary, map_page=_map_page(job.source, None),
+                url=connects[k - 1] if connects else "", sorties=tuple(routes) if len(routes) > 1 else (),
+                sortie=None,
             )
         )  # fmt: skip
     typer.echo(f"record directory: {job.out_dir} (vehicle-<k>/, fleet.json)")
@@ -383,11 +385,13 @@ def _fly_fleet(
     write_atomic(job.out_dir / "fleet.json", json.dumps(fleet, indent=2) + "\n")
     for d in done:
         typer.echo(
-            f"vehicle {d.vehicle}: {d.state}, {len(d.reached)} of {len(d.reached) + len(d.missed)} "
-            f"checkpoints reached (exit {d.exit_code})"
+            f"vehicle {d.vehicle}: {d.state}"
+            + (f" ({d.flights} sorties)" if d.flights > 1 else "")
+            + f", {len(d.reached)} of {len(d.reached) + len(d.missed)} checkpoints reached"
+            + f" (exit {d.exit_code})"
         )
     typer.echo(f"wrote {job.out_dir}/fleet.json")
-    code = max(r.exit_code for r in results)
+    code = max(d.exit_code for d in done)
     if code:
         raise typer.Exit(code)
 

@@ -53,6 +53,8 @@ class FlightStatus:
     remaining_m: float = math.nan
     eta_s: float = math.nan  # vehicle seconds
     speedup: float = 1.0
+    lat: float = math.nan  # where it is (a fleet's later takeoffs wait for the others to be clear)
+    lon: float = math.nan
     rel_alt_m: float = math.nan
     ground_speed_m_s: float = math.nan
     battery_pct: float = math.nan

@@ -117,7 +117,7 @@ class _Watch:
 
     def _on_position(self, p: TrackPoint) -> None:
         s = self.s
-        s.rel_alt_m, s.ground_speed_m_s = p.rel_alt_m, p.ground_speed_m_s
+        s.rel_alt_m, s.ground_speed_m_s, s.lat, s.lon = p.rel_alt_m, p.ground_speed_m_s, p.lat, p.lon
         if p.rel_alt_m > AIRBORNE_M:
             self.in_air_seen = True
             if self._last_xy is not None:

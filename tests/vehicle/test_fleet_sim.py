@@ -201,10 +201,67 @@ def test_ctrl_c_aborts_the_flight_in_progress_and_keeps_the_waiting_one_down(
         for s in sims:
             s.stop()
     presser.join(1)
-    assert [r.exit_code for r in results] == [130, 130]
-    assert results[0].report is not None and results[0].report["aborted"]
-    assert results[1].report is None and armed2 == 0.0
+    first, second = results
+    assert [r.exit_code for r in first + second] == [130, 130]  # one flight each: aborted, not started
+    assert first[0].report is not None and first[0].report["aborted"] == "rtl"
+    assert first[0].report["landed"] and first[0].report["disarmed"]
+    assert second[0].report is None and armed2 == 0.0
     assert any("[vehicle 2] not started: interrupted before its takeoff slot" in ln for ln in lines)
     up2 = json.loads((tmp_path / "vehicle-2" / "upload.json").read_text())
     assert up2["verification"]["state"] == "verified" and up2["flight"]["state"] == "not started"
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
+
+
+def test_a_fleet_with_sorties_flies_every_vehicles_sorties_in_turn(tmp_path: Path) -> None:
+    field = tmp_path / "wall.geojson"
+    field.write_text(FIELD)
+    out = tmp_path / "rec"
+    res = CliRunner().invoke(
+        app,
+        ["upload", str(field), "--sitl", "--vehicles", "2", "--endurance-s", "260", "--yes", "--no-live",
+         "-o", str(out), *FAST],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output[-4000:]
+    got = []
+    for k in (1, 2):
+        for s in (1, 2):
+            rec = out / f"vehicle-{k}" / f"sortie-{s}"
+            up = json.loads((rec / "upload.json").read_text())
+            assert up["verification"]["state"] == "verified"
+            assert up["plan_summary"]["sortie"] == s and up["plan_summary"]["vehicle"] == k
+            assert json.loads((rec / "flight.json").read_text())["completed"]
+            got += reached(rec)
+        assert f"[vehicle {k}] sortie 1 landed: change the battery" in res.output
+    assert sorted(got) == ALL  # each checkpoint once over four flights
+    fleet = json.loads((out / "fleet.json").read_text())
+    assert [v["flights"] for v in fleet["vehicles"]] == [2, 2] and fleet["every_checkpoint_once"]
+
+
+def test_a_later_takeoff_waits_while_another_vehicle_flies_near_home() -> None:
+    from gcs_planner.vehicle.display import FlightStatus
+    from gcs_planner.vehicle.fleet_upload import _clear_to_take_off
+    from gcs_planner.vehicle.home_check import distance_m
+
+    lat, lon = 50.0, 8.0
+    ref = type("Ref", (), {"home": (lat, lon, 100.0), "speed_m_s": 5.0, "planned": None})()
+    prep = type("Prep", (), {"ref": ref})()
+    lines: list[str] = []
+    job = UploadJob(source=Path("f.geojson"), url="", out_dir=Path("."), speedup=100, echo=lines.append)
+    here = FlightStatus(armed=False)
+    # 60 s climb allowance at >= 5 m/s: 310 m; 200 m north of home is too close, 400 m is clear
+    other = FlightStatus(armed=True, lat=lat + 200 / 111_195, lon=lon, ground_speed_m_s=2.0)
+    assert 195 < distance_m(lat, lon, other.lat, other.lon) < 205
+
+    async def scenario() -> tuple[bool, bool]:
+        stop = asyncio.Event()
+        task = asyncio.ensure_future(_clear_to_take_off(1, [here, other], prep, job, stop))  # type: ignore[arg-type]
+        await asyncio.sleep(0.2)
+        held = not task.done()
+        other.lat = lat + 400 / 111_195  # flown away
+        return held, await asyncio.wait_for(task, 2.0)
+
+    held, cleared = asyncio.run(scenario())
+    assert held and cleared
+    assert lines == ["holding the takeoff: vehicle 2 flying near home"]
+    other.lat, other.armed = lat, False  # landed at home: on the ground is no conflict
+    assert asyncio.run(_clear_to_take_off(1, [here, other], prep, job, asyncio.Event()))  # type: ignore[arg-type]

@@ -343,10 +343,12 @@ def _fly_fleet(
     from gcs_planner.cli.args import fleet_from_args
     from gcs_planner.cli.plan_commands import _echo_fleet
     from gcs_planner.mission.files import write_atomic
+    from gcs_planner.mission.sorties import usable_s
     from gcs_planner.vehicle import fleet_upload
 
     fm = fleet_from_args(planned, mopts, dialect, opts)
     _echo_fleet(fm)
+    budget = None if opts["endurance_s"] is None else usable_s(opts["endurance_s"], opts["reserve_pct"])
     jobs = []
     for k, routes in enumerate(fm.routes, 1):
 
@@ -363,6 +365,7 @@ def _fly_fleet(
                 plan_summary=summary, map_page=_map_page(job.source, None),
                 url=connects[k - 1] if connects else "", sorties=tuple(routes) if len(routes) > 1 else (),
                 sortie=None,
+                budget_s=budget,
             )
         )  # fmt: skip
     typer.echo(f"record directory: {job.out_dir} (vehicle-<k>/, fleet.json)")
@@ -414,6 +417,7 @@ def _plan_sorties(
     count = len(sm.routes)
     if sortie is not None and sortie > count:
         raise OptionError(f"--sortie: {sortie} is outside [1, {count}] (the plan has {count} sortie(s))")
+    job.budget_s = sm.budget_s
     if sm.split is not None:
         job.sorties, job.sortie, job.route = sm.routes, sortie, sm.routes[(sortie or 1) - 1]
     else:

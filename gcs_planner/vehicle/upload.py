@@ -48,6 +48,9 @@ class UploadJob:
     # between sorties: asked with the prompt, True to go on; None flies on by itself (--yes)
     confirm: Callable[[str], bool] | None = None
     resumes: dict[str, Any] | None = None  # the interrupted flight this one resumes (record link)
+    # a battery's usable flight time (--endurance-s less --reserve-pct): the sorties were split with
+    # the dialect's default parameters; each is checked again with the vehicle's own before upload
+    budget_s: float | None = None
 
 
 @dataclass
@@ -245,6 +248,10 @@ async def prepare(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int = 0)
             "phases_s": {k: round(x, 1) for k, x in ref.planned.phases.items()},
         },
     )
+    over = _over_budget(job, ref.planned.total_s, limits.source, k)
+    if over:
+        rec.update(verification={"ok": False, "state": "not uploaded", "error": over})
+        raise VehicleError(over)
     planned_home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
     try:
         hc = check_home(
@@ -269,6 +276,18 @@ async def prepare(v: Any, job: UploadJob, route: Any, out_dir: Path, k: int = 0)
         f"disarm (vehicle seconds; {limits.source} parameters)"
     )
     return Prepared(rec, mission, ref, ver.as_dict(), out_dir)
+
+
+def _over_budget(job: UploadJob, planned_s: float, source: str, k: int) -> str | None:
+    """The refusal when this mission, timed with the vehicle's own parameters, outlasts a battery."""
+    if job.budget_s is None or planned_s <= job.budget_s:
+        return None
+    what = f"sortie {k}" if k else "the mission"
+    return (
+        f"{what} takes {planned_s:.0f} s arm to disarm with the vehicle's own parameters ({source}), "
+        f"more than the {job.budget_s:.0f} s a battery allows (--endurance-s less --reserve-pct): "
+        "nothing was uploaded; plan with a smaller --endurance-s"
+    )
 
 
 async def launch(

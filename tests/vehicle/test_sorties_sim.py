@@ -74,3 +74,54 @@ def test_sortie_out_of_range_is_named_and_nothing_flies(field: Path, tmp_path: P
     lines = res.stderr.strip().splitlines()
     assert lines[-1] == "error: --sortie: 3 is outside [1, 2] (the plan has 2 sortie(s))", lines
     assert not (tmp_path / "rec").exists()
+
+
+def test_a_sortie_the_vehicles_own_parameters_make_too_long_is_refused_before_upload(
+    field: Path, tmp_path: Path
+) -> None:
+    """The split is priced with the dialect's defaults before any connection; a vehicle that
+    climbs and lands far slower (its own MPC_Z_V_AUTO_UP, MPC_LAND_SPEED) would outlast the
+    battery, so the sortie is refused when the vehicle's parameters are read, nothing uploaded."""
+    import asyncio
+
+    from gcs_planner.errors import VehicleError
+    from gcs_planner.mission.qgc_plan import read_plan
+    from gcs_planner.vehicle.upload import UploadJob, run_upload
+    from sitl import SimConfig, SimVehicle
+
+    plans = tmp_path / "plans"
+    res = CliRunner().invoke(app, ["plan", str(field), "-o", str(plans), *ENDURANCE, *FAST])
+    assert res.exit_code == 0, res.output
+    plan = plans / "mission-1.plan"
+    m = read_plan(plan.read_text())
+    budget = 310 * 0.8
+
+    def attempt(slow: bool) -> tuple[Path, Exception | None, int]:
+        sim = SimVehicle(SimConfig(home=(m.home_lat, m.home_lon, m.home_amsl_m), speedup=20, udp_target=None))
+        if slow:
+            sim.autopilot.params.set("MPC_Z_V_AUTO_UP", 0.3)
+            sim.autopilot.params.set("MPC_LAND_SPEED", 0.2)
+        sim.start()
+        out = tmp_path / ("slow" if slow else "default")
+        job = UploadJob(
+            source=plan, url=f"udpout://127.0.0.1:{sim.port}", out_dir=out, budget_s=budget, live=False,
+            connect_timeout_s=10, ready_timeout_s=30, echo=lambda _line: None,
+        )  # fmt: skip
+        try:
+            asyncio.run(run_upload(job))
+            err = None
+        except VehicleError as exc:
+            err = exc
+        finally:
+            sim.stop()
+        return out, err, len(sim.autopilot.missions.items(0))  # MAV_MISSION_TYPE_MISSION
+
+    out, err, held = attempt(slow=False)
+    assert err is None and held == len(m.items)
+    assert json.loads((out / "upload.json").read_text())["verification"]["state"] == "verified"
+    out, err, held = attempt(slow=True)
+    assert err is not None and str(err).startswith("the mission takes ")
+    assert f"more than the {budget:.0f} s a battery allows" in str(err)
+    up = json.loads((out / "upload.json").read_text())
+    assert up["verification"]["state"] == "not uploaded"
+    assert held == 0  # nothing was sent

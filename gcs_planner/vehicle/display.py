@@ -137,6 +137,7 @@ class LiveDisplay:
 
     def _render(self) -> Any:
         from rich.table import Table
+        from rich.text import Text
 
         s = self.status
         t = Table(title=f"gcs-planner flight — {s.phase}", show_header=False, expand=False)
@@ -159,7 +160,7 @@ class LiveDisplay:
         for k, v in rows:
             t.add_row(k, v)
         for text in s.texts:
-            t.add_row("", f"[dim]{text}[/dim]")
+            t.add_row("", Text(text, style="dim"))  # a vehicle's text is not markup
         return t
 
     def start(self) -> None:
@@ -170,7 +171,7 @@ class LiveDisplay:
 
     def event(self, text: str) -> None:
         self.status.texts.append(text)
-        self.live.console.print(text)
+        self.live.console.print(text, markup=False, highlight=False)
 
     def stop(self) -> None:
         self.live.update(self._render())
@@ -204,6 +205,7 @@ class FleetDisplay:
 
     def _render(self) -> Any:
         from rich.table import Table
+        from rich.text import Text
 
         t = Table(title="gcs-planner fleet", expand=False)
         for name in ("vehicle", "phase", "item", "checkpoints", "flown / left m", "ETA", "alt m", "gs m/s"):
@@ -221,7 +223,7 @@ class FleetDisplay:
                 "ok" if s.connected else "[red]LOST[/red]",
             )  # fmt: skip
         for text in self.texts:
-            t.add_row("", f"[dim]{text}[/dim]")
+            t.add_row("", Text(text, style="dim"))  # a vehicle's text is not markup
         return t
 
     def _lines(self) -> None:
@@ -247,7 +249,7 @@ class FleetDisplay:
         line = f"[vehicle {k}] {text}"
         self.texts.append(line)
         if self._live is not None:
-            self._live.console.print(line)
+            self._live.console.print(line, markup=False, highlight=False)
         else:
             print(line, file=self.out, flush=True)
 

@@ -1,4 +1,5 @@
-"""Sorties and resume on real PX4 SIH (../shared/sitl; skipped where the build is absent).
+"""Resume on real PX4 SIH and ArduCopter SITL, sorties on PX4 (../shared/sitl; skipped where a
+build is absent).
 
 Resume: a flight is interrupted half way by Ctrl-C (the tool commands RTL and waits for the
 landing), `resume` plans what was not reached on a fresh SITL at the start and flies it: every
@@ -26,7 +27,7 @@ ALL = sorted(f"C{i}" for i in range(1, 10))
 # no obstacle: the operator's RTL flies straight home, and through the wall of FIELD PX4's
 # exclusion fence stops it (Geofence failsafe: it never lands), a limit of RTL, not of resume
 OPEN = field_text(POINTS, boundary=rect(-40, -60, 260, 220), mission={"speed_m_s": 5, "altitude_m": 20})
-pytestmark = pytest.mark.skipif(bool(real.available("px4")), reason=real.available("px4") or "")
+NEEDS_PX4 = pytest.mark.skipif(bool(real.available("px4")), reason=real.available("px4") or "")
 
 
 def gcs(*args: str) -> list[str]:
@@ -38,12 +39,15 @@ def reached(record: Path) -> list[str]:
     return [c["name"] for c in flight["checkpoints"] if c["reached"]]
 
 
-def test_px4_interrupted_half_way_then_resumed_reaches_each_checkpoint_once(tmp_path: Path) -> None:
+@pytest.mark.parametrize("kind", ["px4", "ardupilot"])
+def test_interrupted_half_way_then_resumed_reaches_each_checkpoint_once(kind: str, tmp_path: Path) -> None:
+    if real.available(kind):  # type: ignore[arg-type]
+        pytest.skip(real.available(kind))  # type: ignore[arg-type]
     field = tmp_path / "open.geojson"
     field.write_text(OPEN)
     first = tmp_path / "first"
     proc = subprocess.Popen(
-        gcs("upload", str(field), "--sitl", "px4", "--no-live", "-o", str(first), *FAST),
+        gcs("upload", str(field), "--sitl", kind, "--no-live", "-o", str(first), *FAST),
         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy(),
     )  # fmt: skip
     lines: list[str] = []
@@ -68,7 +72,7 @@ def test_px4_interrupted_half_way_then_resumed_reaches_each_checkpoint_once(tmp_
     assert 0 < len(done) < 9, text[-3000:]
     second = tmp_path / "second"
     res = subprocess.run(
-        gcs("resume", str(first), "--sitl", "px4", "--no-live", "-o", str(second), *FAST),
+        gcs("resume", str(first), "--sitl", kind, "--no-live", "-o", str(second), *FAST),
         cwd=ROOT, capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-2000:]
@@ -79,6 +83,7 @@ def test_px4_interrupted_half_way_then_resumed_reaches_each_checkpoint_once(tmp_
     assert up["verification"]["state"] == "verified"
 
 
+@NEEDS_PX4
 def test_px4_flies_two_sorties_one_after_the_other(tmp_path: Path) -> None:
     field = tmp_path / "wall.geojson"
     field.write_text(FIELD)

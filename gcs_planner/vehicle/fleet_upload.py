@@ -27,6 +27,8 @@ from gcs_planner.vehicle.upload import (
     launch,
     prepare,
     start_bundled,
+    start_real,
+    stop_real,
 )
 
 NOT_STARTED = "interrupted before its takeoff slot: it stayed on the ground"
@@ -276,33 +278,14 @@ def run_real_sitl_fleet(
 ) -> list[list[UploadResult]]:
     """One real SITL instance per job at the planned home (`-i k-1` for PX4, `-I` for ArduCopter,
     each its own ports and system id): fly all, stop every one by PID whatever happens."""
-    from gcs_planner.mission.files import write_atomic
-    from sitl import real
-
     started: list[tuple[UploadJob, Any]] = []
     try:
         for k, job in enumerate(jobs, 1):
-            mission = _mission_for(job, kind)
-            home = (mission.home_lat, mission.home_lon, float(mission.home_amsl_m))
-            try:
-                sitl = real.start(kind, home, speedup)  # type: ignore[arg-type]
-            except real.RealSitlError as exc:
-                raise VehicleError(f"--sitl {kind}: vehicle {k}: {exc}") from None
-            started.append((job, sitl))
-            job.url, job.speedup = sitl.url, sitl.speedup
-            if job.monitor_timeout_s is None:
-                job.monitor_timeout_s = _monitor_timeout_s(job, mission, kind)
-            job.echo(
-                f"sitl: real {kind} SITL instance {sitl.instance} (sysid {sitl.sysid}), "
-                f"speedup {sitl.speedup:g}, {sitl.url}"
-            )
+            started.append((job, start_real(job, kind, speedup, f"vehicle {k}: ")))
         return asyncio.run(run_fleet(jobs, takeoff_at_s, live))
     finally:
         for job, sitl in started:
-            log = sitl.log_tail(400)
-            sitl.stop()
-            job.out_dir.mkdir(parents=True, exist_ok=True)
-            write_atomic(job.out_dir / "sitl.log", log + "\n")
+            stop_real(job, sitl)
 
 
 def run_connected_fleet(

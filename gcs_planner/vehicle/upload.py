@@ -415,7 +415,16 @@ def run_real_sitl_upload(job: UploadJob, kind: str, speedup: float | None = None
     """Start a real PX4 or ArduCopter SITL at the mission's home (sitl.real: PX4_SITL_DIR,
     ARDUPILOT_SITL_BIN), fly the job on it, stop it by PID whatever happens; its log goes to the
     record directory."""
-    from gcs_planner.mission.export import write_atomic
+    sitl = start_real(job, kind, speedup)
+    try:
+        return asyncio.run(run_upload(job))
+    finally:
+        stop_real(job, sitl)
+
+
+def start_real(job: UploadJob, kind: str, speedup: float | None, what: str = "") -> Any:
+    """A real SITL of `kind` at the job's mission home, the job pointed at it. `what` names the
+    vehicle in an error ("vehicle 2: ")."""
     from sitl import real
 
     mission = _mission_for(job, kind)
@@ -423,18 +432,22 @@ def run_real_sitl_upload(job: UploadJob, kind: str, speedup: float | None = None
     try:
         sitl = real.start(kind, home, speedup)  # type: ignore[arg-type]
     except real.RealSitlError as exc:
-        raise VehicleError(f"--sitl {kind}: {exc}") from None
+        raise VehicleError(f"--sitl {kind}: {what}{exc}") from None
     job.url, job.speedup = sitl.url, sitl.speedup
     if job.monitor_timeout_s is None:
         job.monitor_timeout_s = _monitor_timeout_s(job, mission, kind)
     job.echo(
-        f"sitl: real {kind} SITL (instance {sitl.instance}) at {home[0]:.7f}, {home[1]:.7f}, "
-        f"{home[2]:g} m AMSL, speedup {sitl.speedup:g}, {sitl.url}"
+        f"sitl: real {kind} SITL instance {sitl.instance} (sysid {sitl.sysid}) at {home[0]:.7f}, "
+        f"{home[1]:.7f}, {home[2]:g} m AMSL, speedup {sitl.speedup:g}, {sitl.url}"
     )
-    try:
-        return asyncio.run(run_upload(job))
-    finally:
-        log = sitl.log_tail(400)
-        sitl.stop()
-        job.out_dir.mkdir(parents=True, exist_ok=True)
-        write_atomic(job.out_dir / "sitl.log", log + "\n")
+    return sitl
+
+
+def stop_real(job: UploadJob, sitl: Any) -> None:
+    """Stop it by PID and keep the end of its log in the record."""
+    from gcs_planner.mission.export import write_atomic
+
+    log = sitl.log_tail(400)
+    sitl.stop()
+    job.out_dir.mkdir(parents=True, exist_ok=True)
+    write_atomic(job.out_dir / "sitl.log", log + "\n")

@@ -1,5 +1,6 @@
-"""A fleet of two on real PX4 SIH instances (`-i 0`, `-i 1`, from ../shared/sitl; skipped where the
-build is absent): `gcs-plan upload FIELD --sitl px4 --vehicles 2` as a user types it. Each instance
+"""A fleet of two on real PX4 SIH instances (`-i 0`, `-i 1`) and on two ArduCopter SITL instances
+(`-I0`, `-I1`), from ../shared/sitl (skipped where a build is absent): `gcs-plan upload FIELD
+--sitl px4 --vehicles 2` as a user types it. Each instance
 holds and verifies its own mission, flies it at its own altitude layer, takes off in its slot, and
 together they reach every checkpoint exactly once."""
 
@@ -19,7 +20,6 @@ from tests.cli.test_sorties_cli import FAST, FIELD
 
 ROOT = Path(__file__).resolve().parents[2]
 ALL = sorted(f"C{i}" for i in range(1, 10))
-pytestmark = pytest.mark.skipif(bool(real.available("px4")), reason=real.available("px4") or "")
 
 
 def cruise_alt_m(record: Path) -> float:
@@ -29,11 +29,14 @@ def cruise_alt_m(record: Path) -> float:
     return float(np.median(alts[alts > 3.0]))
 
 
-def test_px4_fleet_of_two_flies_both_shares_at_their_layers(tmp_path: Path) -> None:
+@pytest.mark.parametrize("kind", ["px4", "ardupilot"])
+def test_a_fleet_of_two_real_instances_flies_both_shares_at_their_layers(kind: str, tmp_path: Path) -> None:
+    if real.available(kind):  # type: ignore[arg-type]
+        pytest.skip(real.available(kind))  # type: ignore[arg-type]
     field = tmp_path / "wall.geojson"
     field.write_text(FIELD)
     out = tmp_path / "rec"
-    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(field), "--sitl", "px4", "--vehicles", "2"]
+    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(field), "--sitl", kind, "--vehicles", "2"]
     res = subprocess.run(
         [*cmd, "--no-live", "-o", str(out), *FAST],
         cwd=ROOT, capture_output=True, text=True, timeout=900, env=dict(os.environ),
@@ -44,7 +47,7 @@ def test_px4_fleet_of_two_flies_both_shares_at_their_layers(tmp_path: Path) -> N
         rec = out / f"vehicle-{k}"
         up = json.loads((rec / "upload.json").read_text())
         flight = json.loads((rec / "flight.json").read_text())
-        assert up["autopilot"] == "px4" and up["verification"]["state"] == "verified"
+        assert up["autopilot"] == kind and up["verification"]["state"] == "verified"
         assert up["verification"]["mismatches"] == []
         assert flight["completed"] and flight["landed"] and flight["disarmed"]
         assert flight["obstacles_entered"] == [] and not flight["left_boundary"]
@@ -55,7 +58,7 @@ def test_px4_fleet_of_two_flies_both_shares_at_their_layers(tmp_path: Path) -> N
         assert (rec / "sitl.log").stat().st_size > 0  # each instance its own log
     assert sorted(got) == ALL  # each checkpoint once, over the two vehicles
     assert len(urls) == 2  # two instances, two links
-    assert "[vehicle 2] sitl: real px4 SITL instance" in res.stdout
+    assert f"[vehicle 2] sitl: real {kind} SITL instance" in res.stdout
     fleet = json.loads((out / "fleet.json").read_text())
     assert fleet["every_checkpoint_once"] and fleet["deconfliction"]["ok"]
     slots = fleet["deconfliction"]["takeoff_at_s"]

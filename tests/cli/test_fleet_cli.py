@@ -8,12 +8,18 @@ from pathlib import Path
 
 import pytest
 import shapely
+from typer.testing import CliRunner
+from wallfield import FAST, FIELD, flown_line
 
+from gcs_planner.cli.main import app
 from gcs_planner.field.frame import Frame
 from gcs_planner.field.geojson import load_field
 from gcs_planner.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT
 from gcs_planner.mission.qgc_plan import read_plan
-from tests.cli.test_sorties_cli import FAST, FIELD, flown_line, run
+
+
+def run(*args: str):
+    return CliRunner().invoke(app, list(args))
 
 
 @pytest.fixture(scope="module")

@@ -9,24 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import LineString
+from fieldkit import field_text
 from typer.testing import CliRunner
+from wallfield import FAST, FIELD, flown_line
 
 from gcs_planner.cli.main import app
 from gcs_planner.field.frame import Frame
 from gcs_planner.field.geojson import load_field
-from gcs_planner.mission.items import CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_WAYPOINT
+from gcs_planner.mission.items import CMD_NAV_WAYPOINT
 from gcs_planner.mission.qgc_plan import read_plan
 from gcs_planner.mission.sorties import mission_time_s
-from tests.kit.fieldkit import field_text, rect
-
-FAST = ["--time-limit-s", "2", "--seed", "1"]
-# a wall between home and the east half: every leg out there and back must go round it
-WALL = rect(60, -40, 70, 160)
-POINTS = [(20, 30), (30, 90), (10, 140), (120, 10), (150, 60), (180, 120), (140, 170), (200, 20), (220, 90)]
-FIELD = field_text(
-    POINTS, [WALL], boundary=rect(-40, -60, 260, 220), mission={"speed_m_s": 5, "altitude_m": 20}
-)
 
 
 def run(*args: str):
@@ -42,18 +34,6 @@ def planned(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     res = run("plan", str(field), "-o", str(out), "--endurance-s", "260", *FAST)
     assert res.exit_code == 0, res.output
     return field, out
-
-
-def flown_line(mission, frame: Frame) -> LineString:
-    """What the vehicle flies: up at home, every waypoint, RTL straight back home."""
-    pts = [(mission.home_lat, mission.home_lon)]
-    for it in mission.flight_items:
-        if it.command == CMD_NAV_WAYPOINT:
-            pts.append((it.x, it.y))
-        elif it.command == CMD_NAV_RETURN_TO_LAUNCH:
-            pts.append((mission.home_lat, mission.home_lon))
-    ll = np.array(pts)
-    return LineString(frame.xy(ll[:, 0], ll[:, 1]))
 
 
 def test_every_sortie_mission_reads_back_fits_the_battery_and_keeps_off_the_wall(planned) -> None:

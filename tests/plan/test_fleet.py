@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from sortiekit import matrix_time, random_times
 
 from gcs_planner.plan.deconflict import LAYER_M, deconflict, timeline
 from gcs_planner.plan.fleet import improve_minmax, split_minmax
 from gcs_planner.plan.flight_time import VehicleLimits
 from gcs_planner.plan.sorties import sortie_cost
-from tests.plan.test_sorties import matrix_time, random_times
 
 
 def brute_minmax(tour: list[int], t, k: int) -> tuple[float, float]:

@@ -10,23 +10,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from sortiekit import matrix_time, random_times
 
 from gcs_planner.errors import PlanningError
 from gcs_planner.plan.sorties import improve, sortie_cost, split_tour, too_long
-
-
-def matrix_time(m: np.ndarray):
-    return lambda a, b: float(m[a, b])
-
-
-def random_times(rng: np.random.Generator, n_nodes: int) -> np.ndarray:
-    """Asymmetric positive times: out legs carry a takeoff, back legs a landing, as the model's do."""
-    xy = rng.uniform(0, 1000, size=(n_nodes, 2))
-    d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) / 5.0 + rng.uniform(3, 6, (n_nodes, n_nodes))
-    d[0, 1:] += 40.0
-    d[1:, 0] += 25.0
-    np.fill_diagonal(d, 0.0)
-    return d
 
 
 def brute_split(tour: list[int], t, budget: float, home: int, finish: int) -> float:

@@ -16,6 +16,7 @@ from typing import Any
 
 import pytest
 from typer.testing import CliRunner
+from wallfield import FAST, FIELD
 
 from gcs_planner.cli.main import app
 from gcs_planner.errors import VehicleError
@@ -23,7 +24,6 @@ from gcs_planner.mission.qgc_plan import read_plan
 from gcs_planner.vehicle.fleet_upload import run_fleet
 from gcs_planner.vehicle.upload import UploadJob
 from sitl import SimConfig, SimVehicle
-from tests.cli.test_sorties_cli import FAST, FIELD
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 ALL = sorted(f"C{i}" for i in range(1, 10))

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from wallfield import FAST, FIELD
 
 from sitl import real
-from tests.cli.test_sorties_cli import FAST, FIELD
 
 ROOT = Path(__file__).resolve().parents[2]
 ALL = sorted(f"C{i}" for i in range(1, 10))

@@ -17,10 +17,10 @@ import time
 from pathlib import Path
 
 import pytest
+from fieldkit import field_text, rect
+from wallfield import FAST, FIELD, POINTS
 
 from sitl import real
-from tests.cli.test_sorties_cli import FAST, FIELD, POINTS
-from tests.kit.fieldkit import field_text, rect
 
 ROOT = Path(__file__).resolve().parents[2]
 ALL = sorted(f"C{i}" for i in range(1, 10))

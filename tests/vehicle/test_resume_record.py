@@ -7,10 +7,10 @@ import json
 from pathlib import Path
 
 import pytest
+from wallfield import FIELD
 
 from gcs_planner.errors import OptionError
 from gcs_planner.vehicle.resume import read_record
-from tests.cli.test_sorties_cli import FIELD
 
 ALL = tuple(f"C{i}" for i in range(1, 10))
 

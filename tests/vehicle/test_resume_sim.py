@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 from simkit import rtl_at_item
 from typer.testing import CliRunner
+from wallfield import FAST, FIELD
 
 from gcs_planner.cli.main import app
 from gcs_planner.mission.qgc_plan import read_plan
-from tests.cli.test_sorties_cli import FAST, FIELD
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 ALL = sorted(f"C{i}" for i in range(1, 10))

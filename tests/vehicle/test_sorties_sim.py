@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
+from wallfield import FAST, FIELD
 
 from gcs_planner.cli.main import app
-from tests.cli.test_sorties_cli import FAST, FIELD
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 ENDURANCE = ["--endurance-s", "310"]  # 264 s as one mission, 248 s usable: two sorties

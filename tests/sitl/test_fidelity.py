@@ -104,7 +104,8 @@ KNOWN: dict[str, dict[str, Any]] = {
         # GLOBAL_POSITION_INT in another; all at 2.06 Hz in a quiet probe), most likely because
         # ArduPilot skips a message when its port's tx space is short (HAVE_PAYLOAD_SPACE) and
         # sends it at the next interval. The bundled one never runs short. Real: the asked rate
-        # or half of it; once (CI, two test workers) EXTENDED_SYS_STATE did not come at all.
+        # or half of it; once (CI, two test workers) EXTENDED_SYS_STATE did not come at all, and
+        # at load 6.6 (other jobs beside the suite) neither it nor HOME_POSITION, the rest halved.
         "may_halve": True,
     },
 }  # fmt: skip
@@ -259,7 +260,8 @@ def test_rate_requests(pair: tuple[Side, Side]) -> None:
                 starved.append(name)  # short of tx space for the whole window (KNOWN)
                 continue
             assert _close(sim_hz, real_hz), (name, real_hz, sim_hz, r_rates, s_rates)
-    assert len(starved) <= 1, (starved, r_rates, s_rates)  # one stream at most, as seen
+    # seen: one stream in CI with two workers, two at load 6.6 with other jobs beside it
+    assert len(starved) <= 2, (starved, r_rates, s_rates)
     assert s_iv == r_iv
 
 

@@ -57,10 +57,13 @@ async def run_fleet(jobs: list[UploadJob], takeoff_at_s: list[float], live: bool
 
     async with contextlib.AsyncExitStack() as stack:
         vehicles = []
-        for job in jobs:  # one at a time: a failure leaves no half-entered connection behind
-            v = await stack.enter_async_context(
-                connect(job.url, job.connect_timeout_s, job.forced, warn=job.echo)  # type: ignore[arg-type]
-            )
+        for k, job in enumerate(jobs, 1):  # one at a time: no half-entered connection left behind
+            try:
+                v = await stack.enter_async_context(
+                    connect(job.url, job.connect_timeout_s, job.forced, warn=job.echo)  # type: ignore[arg-type]
+                )
+            except GcsError as exc:
+                raise VehicleError(f"vehicle {k}: {exc}; no vehicle was started") from None
             job.echo(f"connected to {v.autopilot} (heartbeat: {v.autopilot_reported}) at {job.url}")
             vehicles.append(v)
         outcomes = await asyncio.gather(

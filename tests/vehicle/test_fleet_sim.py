@@ -265,3 +265,29 @@ def test_a_later_takeoff_waits_while_another_vehicle_flies_near_home() -> None:
     assert lines == ["holding the takeoff: vehicle 2 flying near home"]
     other.lat, other.armed = lat, False  # landed at home: on the ground is no conflict
     assert asyncio.run(_clear_to_take_off(1, [here, other], prep, job, asyncio.Event()))  # type: ignore[arg-type]
+
+
+def test_a_vehicle_that_never_answers_is_named_and_no_vehicle_starts(
+    tmp_path: Path, fleet_plans: Any
+) -> None:
+    from ports import claim_udp_port
+
+    field, plans = fleet_plans
+    (sim,) = _sims([_home(plans[0])])
+    silent = f"udpin://127.0.0.1:{claim_udp_port()}"  # nobody sends there
+    try:
+        res = CliRunner().invoke(
+            app,
+            ["upload", str(field), "--vehicles", "2", "--connect", f"udpout://127.0.0.1:{sim.port}",
+             "--connect", silent, "--connect-timeout-s", "3", "--start", "--no-live",
+             "-o", str(tmp_path / "r"), *FAST],
+        )  # fmt: skip
+        armed = sim.autopilot.armed_at
+    finally:
+        sim.stop()
+    assert res.exit_code == 4, res.output[-2000:]
+    line = res.stderr.strip()
+    assert line.startswith(f"error: vehicle 2: no vehicle at {silent}") and line.endswith(
+        "no vehicle was started"
+    )
+    assert armed == 0.0 and "Traceback" not in res.output

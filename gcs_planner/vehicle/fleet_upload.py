@@ -97,7 +97,11 @@ def _refuse_partial(outcomes: list[Any]) -> None:
         raise exc
     held = [str(j) for j, o in enumerate(outcomes, 1) if isinstance(o, Prepared)]
     others = f"; {len(failed) - 1} more vehicle(s) failed too" if len(failed) > 1 else ""
-    holding = f" (vehicle {', '.join(held)} hold their verified missions)" if held else ""
+    holding = ""
+    if len(held) == 1:
+        holding = f" (vehicle {held[0]} holds its verified mission)"
+    elif held:
+        holding = f" (vehicles {', '.join(held)} hold their verified missions)"
     raise VehicleError(f"vehicle {k}: {exc}{others}; no vehicle was started{holding}")
 
 

@@ -169,7 +169,7 @@ def test_one_vehicle_failing_its_checks_keeps_every_vehicle_on_the_ground(
             s.stop()
     msg = str(err.value)
     assert msg.startswith("vehicle 2: ") and "no vehicle was started" in msg
-    assert "vehicle 1 hold their verified missions" in msg
+    assert "vehicle 1 holds its verified mission" in msg
     assert armed == [0.0, 0.0]
     first = json.loads((tmp_path / "vehicle-1" / "upload.json").read_text())
     assert first["verification"]["state"] == "verified"

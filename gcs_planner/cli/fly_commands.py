@@ -386,6 +386,7 @@ def _fly_fleet(
         "every_checkpoint_once": every and len(set(reached)) == len(reached),
     }
     write_atomic(job.out_dir / "fleet.json", json.dumps(fleet, indent=2) + "\n")
+    _fleet_map(job, planned, fm, results)
     for d in done:
         typer.echo(
             f"vehicle {d.vehicle}: {d.state}"
@@ -393,10 +394,29 @@ def _fly_fleet(
             + f", {len(d.reached)} of {len(d.reached) + len(d.missed)} checkpoints reached"
             + f" (exit {d.exit_code})"
         )
-    typer.echo(f"wrote {job.out_dir}/fleet.json")
+    typer.echo(f"wrote {job.out_dir}/fleet.json, map.html")
     code = max(d.exit_code for d in done)
     if code:
         raise typer.Exit(code)
+
+
+def _fleet_map(job: Any, planned: Any, fm: Any, results: list[list[Any]]) -> None:
+    """DIR/map.html: the whole fleet's plan and flights on one page."""
+    from gcs_planner.mission.files import write_atomic
+    from gcs_planner.report.map_html import render_map_html
+    from gcs_planner.report.map_layers import fleet_flight_map
+
+    many = any(len(rs) > 1 for rs in fm.routes)
+    routes, labels, flights = [], [], []
+    for v, (rs, done) in enumerate(zip(fm.routes, results, strict=True), 1):
+        for s, route in enumerate(rs, 1):
+            routes.append(route)
+            labels.append(f"vehicle {v} sortie {s}" if many else f"vehicle {v}")
+            r = done[s - 1] if s <= len(done) else None
+            flights.append(None if r is None or r.report is None else (r.track or [], r.report))
+    title = f"{job.source.stem}: fleet of {len(fm.routes)}"
+    page = fleet_flight_map(planned, routes, labels, fm.missions[0][0], title, flights)
+    write_atomic(job.out_dir / "map.html", render_map_html(page))
 
 
 def _confirm(question: str) -> bool:

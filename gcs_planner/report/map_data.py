@@ -73,8 +73,13 @@ class FlightVisit(TypedDict):
     acceptance_radius_m: float
 
 
+class TrackLine(TypedDict):
+    group: str  # the route group flown (a fleet's vehicle, a sortie); "" for a lone flight
+    latlon: list[LatLon]
+
+
 class Flight(TypedDict):
-    track: list[LatLon]
+    tracks: list[TrackLine]
     visits: list[FlightVisit]  # in the visiting order of the plan flown (MapData.shown_plan)
     summary: str
 

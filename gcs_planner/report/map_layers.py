@@ -37,6 +37,7 @@ from gcs_planner.report.map_data import (
     PlanView,
     Relocation,
     Ring,
+    TrackLine,
 )
 from gcs_planner.vehicle.flight_report import TrackPoint, ref_from_mission
 
@@ -151,7 +152,9 @@ def flight_layer(track: Sequence[TrackPoint], report: dict[str, Any]) -> Flight:
     summary = f"{state}: {report['checkpoints_reached']}/{report['checkpoints_total']} checkpoints reached"
     if report["checkpoints_missed"]:
         summary += f", {report['checkpoints_missed']} missed"
-    return Flight(track=[[p.lat, p.lon] for p in track], visits=visits, summary=summary)
+    return Flight(
+        tracks=[TrackLine(group="", latlon=[[p.lat, p.lon] for p in track])], visits=visits, summary=summary
+    )
 
 
 def _page(kind: str, layers: dict[str, Any], plans: list[PlanView], **rest: Any) -> MapData:
@@ -310,3 +313,39 @@ def sorties_map(
         fence=fence_zones(mission),
         fence_note=f"as written to the first {key}'s mission" if mission.fence else "none (--no-fence)",
     )
+
+
+def fleet_flight_map(
+    planned: Planned,
+    routes: Sequence[GeoRoute],
+    labels: Sequence[str],
+    mission: Mission,
+    title: str,
+    flights: Sequence[tuple[Sequence[TrackPoint], dict[str, Any]] | None],
+) -> MapData:
+    """A fleet's flight on one page: every vehicle's (and sortie's) route in its colour, its flown
+    track in the same colour, each checkpoint marked as its vehicle's report judged it (a route
+    that never flew leaves its checkpoints unverified)."""
+    page = sorties_map(planned, routes, mission, title, key="vehicle", groups=labels)
+    judged: dict[str, FlightVisit] = {}
+    tracks: list[TrackLine] = []
+    for label, flown in zip(labels, flights, strict=True):
+        if flown is None:
+            continue
+        track, report = flown
+        tracks.append(TrackLine(group=label, latlon=[[p.lat, p.lon] for p in track]))
+        for c in report["checkpoints"]:
+            judged[c["name"]] = FlightVisit(
+                status=c["status"], closest_m=c["closest_m"], acceptance_radius_m=c["acceptance_radius_m"]
+            )
+    names = planned.plan.scene.names
+    none = FlightVisit(status="unverified", closest_m=None, acceptance_radius_m=0.0)
+    visits = [judged.get(names[i], none) for i in page["plans"][0]["order"]]
+    reached = sum(v["status"] == "reached" for v in visits)
+    missed = sum(v["status"] == "missed" for v in visits)
+    summary = f"{len(tracks)} flights: {reached}/{len(visits)} checkpoints reached"
+    if missed:
+        summary += f", {missed} missed"
+    page["kind"] = "flight"
+    page["flight"] = Flight(tracks=tracks, visits=visits, summary=summary)
+    return page

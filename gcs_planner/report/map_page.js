@@ -176,9 +176,6 @@
   }
   pointMarker(D.start, 'S', 'start').addTo(groups.boundary);
   if (D.finish) pointMarker(D.finish, 'F', 'finish').addTo(groups.boundary);
-  if (D.flight && D.flight.track.length)
-    L.polyline(D.flight.track, {className: 'gcs-track', color: '#111', weight: 1.5, opacity: 0.9,
-      interactive: false}).addTo(groups.track);
 
   // ---------------------------------------------------------------- info box (hover) and popups (click)
   const Info = L.Control.extend({options: {position: 'bottomright'}, onAdd: function () {
@@ -217,6 +214,10 @@
   const groupColour = {};
   for (const p of D.plans) for (const s of p.route)
     if (!(s.group in groupColour)) groupColour[s.group] = PALETTE[Object.keys(groupColour).length % PALETTE.length];
+  // each flown track (a fleet: one per vehicle and sortie) in its route's colour, black alone
+  if (D.flight) for (const t of D.flight.tracks) if (t.latlon.length)
+    tagged(L.polyline(t.latlon, {className: 'gcs-track', color: groupColour[t.group] || '#111', weight: 1.5,
+      opacity: 0.9, interactive: false}), {'data-group': t.group}).addTo(groups.track);
   function arrowHead(from, to, lenM) {  // a V at `to` pointing away from `from`, lenM metres long
     const z = map.getZoom(), a = map.project(from, z), b = map.project(to, z);
     const dx = b.x - a.x, dy = b.y - a.y, n = Math.hypot(dx, dy) || 1;

@@ -59,6 +59,7 @@ class UploadResult:
     verification: dict[str, Any] | None = None
     report: dict[str, Any] | None = None
     out_dir: Path | None = None
+    track: list[Any] | None = None  # the flown TrackPoints (a fleet draws them all on one map)
 
 
 def flights(job: UploadJob) -> list[tuple[int, Any]]:
@@ -343,7 +344,7 @@ async def launch(
     )
     if code == 4:
         echo(f"error: flight not completed: {report['reason'] or 'vehicle did not land and disarm'}")
-    return UploadResult(code, prep.verification, report, out_dir)
+    return UploadResult(code, prep.verification, report, out_dir, log.track)
 
 
 def _airborne_s(track: list[Any]) -> float:

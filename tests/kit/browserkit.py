@@ -45,8 +45,13 @@ COUNT_JS = """() => {
     relocated: n('path.gcs-checkpoint.gcs-relocated'), search_circle: n('path.gcs-search-circle'),
     reloc_arrow: n('path.gcs-reloc-arrow'), original: n('.gcs-original'), track: n('path.gcs-track'),
     reached: n('path.gcs-checkpoint.gcs-reached'), missed: n('path.gcs-checkpoint.gcs-missed'),
+    missed_names: [...document.querySelectorAll('path.gcs-checkpoint.gcs-missed')]
+      .map(e => e.getAttribute('data-name')),
     unverified: n('path.gcs-checkpoint.gcs-unverified'), injected_img: n('#gcs-map img:not(.leaflet-tile)'),
     groups: [...new Set(routes.map(e => e.getAttribute('data-group')))],
+    route_strokes: routes.map(e => [e.getAttribute('data-group'), e.getAttribute('stroke')]),
+    track_strokes: [...document.querySelectorAll('path.gcs-track')]
+      .map(e => [e.getAttribute('data-group'), e.getAttribute('stroke')]),
     plan: document.body.dataset.plan || null, candidate: document.body.dataset.candidate || null,
     route_d: routes.map(e => e.getAttribute('d')),
     labels: [...document.querySelectorAll('.leaflet-tooltip.gcs-cp-label')].map(e => e.textContent),

@@ -62,3 +62,36 @@ def s2_flight(s2_planned: Any, tmp_path_factory: pytest.TempPathFactory) -> dict
     before = (out / "map.html").read_text()
     rec.flight(track, report)
     return {"dir": out, "report": report, "track": track, "mission": mission, "before": before}
+
+
+@pytest.fixture(scope="session")
+def s2_fleet(s2_planned: Any, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """A fleet of three on scenario 2 after its flight: vehicle 1 flew swerving at its second and
+    fifth checkpoints (the report judges which it missed), vehicle 2 flew it all, vehicle 3 never
+    took off."""
+    from gcs_planner.cli.args import fleet_from_args
+    from gcs_planner.mission.items import MissionOptions
+    from gcs_planner.plan.flight_time import VehicleLimits
+    from gcs_planner.report.map_html import render_map_html
+    from gcs_planner.report.map_layers import fleet_flight_map
+    from gcs_planner.vehicle.flight_report import FlightOutcome, build_report, ref_from_route
+
+    mopts = MissionOptions()
+    opts = {"vehicles": 3, "endurance_s": None, "reserve_pct": 20.0, "path_planner": "visibility"}
+    fm = fleet_from_args(s2_planned, mopts, "px4", opts)
+    routes = [rs[0] for rs in fm.routes]
+    labels = [f"vehicle {k}" for k in (1, 2, 3)]
+    missed = tuple(v.name for v in sorted(routes[0].visits, key=lambda v: v.order)[1:5:3])
+    flights: list[Any] = []
+    for k, (route, ms) in enumerate(zip(routes, fm.missions, strict=True), 1):
+        if k == 3:
+            flights.append(None)
+            continue
+        track = synthetic_track(route, missed if k == 1 else ())
+        ref = ref_from_route(route, ms[0], VehicleLimits("px4"))
+        done = FlightOutcome(completed=True, landed=True, disarmed=True)
+        flights.append((track, build_report(ref, track, done)))
+    page = fleet_flight_map(s2_planned, routes, labels, fm.missions[0][0], "scenario2: fleet of 3", flights)
+    out = tmp_path_factory.mktemp("s2-fleet") / "map.html"
+    out.write_text(render_map_html(page))
+    return {"path": out, "page": page, "routes": routes, "flights": flights, "missed": missed}

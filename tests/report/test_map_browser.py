@@ -50,7 +50,11 @@ def route_expectations(route_geojson: Path) -> tuple[dict[str, int], dict[str, A
 
 @pytest.fixture(scope="module")
 def offline(
-    s2_plan: Path, s2_pareto: Path, s2_flight: dict[str, Any], tmp_path_factory: pytest.TempPathFactory
+    s2_plan: Path,
+    s2_pareto: Path,
+    s2_flight: dict[str, Any],
+    s2_fleet: dict[str, Any],
+    tmp_path_factory: pytest.TempPathFactory,
 ) -> dict[str, Any]:
     reason = netns_unavailable()
     if reason:
@@ -80,8 +84,10 @@ def offline(
         },
         {"path": str(s2_flight["dir"] / "map.html"), "shot": str(work / "flight.png")},
         {"path": str(work / "evil.html"), "shot": str(work / "evil.png")},
+        {"path": str(s2_fleet["path"]), "shot": str(work / "fleet.png")},
     ]
-    facts = dict(zip(("plan", "pareto", "flight", "evil"), collect_offline(specs, work), strict=True))
+    pages = ("plan", "pareto", "flight", "evil", "fleet")
+    facts = dict(zip(pages, collect_offline(specs, work), strict=True))
     return {
         "facts": facts,
         "parts": parts,
@@ -95,7 +101,7 @@ def offline(
     }
 
 
-@pytest.mark.parametrize("page", ["plan", "pareto", "flight", "evil"])
+@pytest.mark.parametrize("page", ["plan", "pareto", "flight", "evil", "fleet"])
 def test_offline_page_says_so_and_draws_without_errors(offline: dict[str, Any], page: str) -> None:
     f = offline["facts"][page]
     c = f["counts"]
@@ -166,6 +172,29 @@ def test_offline_flight_page_marks_reached_and_missed(
     assert c["track"] == 1 and c["route"] == 1
     assert c["reached"] == report["checkpoints_reached"] == 50 - len(MISSED)
     assert c["missed"] == len(MISSED) and c["unverified"] == 0
+
+
+def test_offline_fleet_page_draws_every_route_and_track_and_judges_each_vehicle(
+    offline: dict[str, Any], s2_fleet: dict[str, Any]
+) -> None:
+    """Three routes in three colours, a track for each of the two that flew, vehicle 1's misses
+    marked, vehicle 3's checkpoints unverified (it never took off)."""
+    c = offline["facts"]["fleet"]["counts"]
+    flown = [f for f in s2_fleet["flights"] if f is not None]
+    reports = [r for _, r in flown]
+    assert c["route"] == 3 and c["track"] == 2
+    assert sorted(c["groups"]) == ["vehicle 1", "vehicle 2", "vehicle 3"]
+    judged_missed = [ch["name"] for ch in reports[0]["checkpoints"] if ch["status"] == "missed"]
+    assert judged_missed and set(judged_missed) <= set(s2_fleet["missed"])  # the swerve did miss
+    assert reports[1]["checkpoints_missed"] == 0
+    assert sorted(c["missed_names"]) == sorted(judged_missed)
+    assert c["reached"] == sum(r["checkpoints_reached"] for r in reports)
+    assert c["unverified"] == len(s2_fleet["routes"][2].visits) > 0
+    assert c["checkpoint"] == 50
+    colour = dict(map(tuple, c["route_strokes"]))
+    assert len(set(colour.values())) == 3  # one colour per vehicle
+    assert sorted(g for g, _ in c["track_strokes"]) == ["vehicle 1", "vehicle 2"]
+    assert all(stroke == colour[g] for g, stroke in c["track_strokes"])  # a track in its route's colour
 
 
 def test_offline_names_are_text_not_markup(offline: dict[str, Any]) -> None:

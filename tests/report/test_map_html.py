@@ -188,7 +188,8 @@ def test_flight_page_marks_what_the_report_judged(s2_flight: dict[str, Any]) -> 
     assert before["kind"] == "plan" and before["flight"] is None and before["fence_note"] == "as uploaded"
     data = page_data((s2_flight["dir"] / "map.html").read_text())
     assert data["kind"] == "flight"
-    assert close(data["flight"]["track"], [[p.lat, p.lon] for p in track])
+    assert [t["group"] for t in data["flight"]["tracks"]] == [""]
+    assert close(data["flight"]["tracks"][0]["latlon"], [[p.lat, p.lon] for p in track])
     [plan] = data["plans"]
     names = [data["checkpoints"][cp]["name"] for cp in plan["order"]]
     assert names == [c["name"] for c in report["checkpoints"]]

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from mapkit import page_data
 from typer.testing import CliRunner
 from wallfield import FAST, FIELD
 
@@ -56,6 +57,12 @@ def test_two_vehicles_fly_their_shares_at_once(tmp_path: Path) -> None:
     assert fleet["every_checkpoint_once"] and fleet["checkpoints_reached"] == 9
     assert [v["state"] for v in fleet["vehicles"]] == ["flown", "flown"]
     assert sorted(n for v in fleet["vehicles"] for n in v["reached"]) == ALL
+    page = page_data((out / "map.html").read_text())  # the whole fleet on one map
+    assert page["kind"] == "flight" and [t["group"] for t in page["flight"]["tracks"]] == [
+        "vehicle 1",
+        "vehicle 2",
+    ]
+    assert [v["status"] for v in page["flight"]["visits"]] == ["reached"] * 9
     # one display for the fleet: every status line names its vehicle, both vehicles' rows appear
     status = [ln for ln in res.output.splitlines() if "| checkpoints " in ln]
     assert status and all(ln.startswith(("[vehicle 1] [", "[vehicle 2] [")) for ln in status)

@@ -6,6 +6,8 @@ Sorties (25-minute batteries, 20 % reserve: 1200 s usable per sortie):
 - total flight time against the single tour plus the trips home it cannot avoid: the tool's tour
   cut at the best places (the exact DP split of that tour, before any move) -- within 3 %;
 - number of sorties against ceil(total / usable) -- at most one more;
+- against an independent floor: the Held-Karp-style lower bound of plan/sortie_bound.py on any
+  set of that many sorties over the same leg times (no tour of the tool's in it);
 - planning time (plan + sorties) against the single-tour plan -- at most 1.5x.
 Fleet of 4 (no endurance): makespan against the best the tool finds with no time limit (the
 route GA with 10x its stall budget and no cap) -- within 5 %.
@@ -21,6 +23,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -31,6 +35,7 @@ from gcs_planner.mission.sorties import plan_sortie_missions, stop_rule, usable_
 from gcs_planner.plan.flight_time import VehicleLimits  # noqa: E402
 from gcs_planner.plan.pipeline import plan_field  # noqa: E402
 from gcs_planner.plan.planner import PlanOptions  # noqa: E402
+from gcs_planner.plan.sortie_bound import sortie_lower_bound  # noqa: E402
 from gcs_planner.plan.sortie_plans import leg_table  # noqa: E402
 from gcs_planner.plan.sortie_time import SortieTimes  # noqa: E402
 from gcs_planner.plan.sorties import sortie_cost, split_tour  # noqa: E402
@@ -84,6 +89,14 @@ def main() -> int:
           f"{', '.join(f'{t:.0f}' for t in sm.times_s)})")  # fmt: skip
     rel = 100 * (planned_total / reference - 1)
     print(f"  total vs reference                  {rel:+8.2f} %  (<= +3 %: {met(rel <= 3)})")
+    if finish == 0:  # an independent floor: no split of any tour with that many sorties is shorter
+        nodes = [0, *tour]
+        mat = np.array([[times(a, b) if a != b else 0.0 for b in nodes] for a in nodes])
+        floor = min(sortie_lower_bound(mat, m) for m in range(bound, len(sm.missions) + 1))
+        print(
+            f"  lower bound, any {bound}-{len(sm.missions)} sorties   {floor:8.0f} s  "
+            f"(planned {100 * (planned_total / floor - 1):+.2f} % above it)"
+        )
     print(
         f"  sorties vs ceil(total / usable)     {len(sm.missions)} vs {bound}  "
         f"(<= +1: {met(len(sm.missions) <= bound + 1)})"

@@ -58,7 +58,7 @@ def plan_fleet_missions(
     vehicles: int,
     endurance_s: float | None = None,
     reserve_pct: float = 20.0,
-    path_planner: str = "grid",
+    path_planner: str = "visibility",
     route_options: RouteOptions | None = None,
 ) -> FleetMissions:
     """K vehicles from the start together, the last landing as early as the model finds."""

@@ -76,7 +76,7 @@ def plan_sortie_missions(
     autopilot: Dialect,
     endurance_s: float,
     reserve_pct: float = DEFAULT_RESERVE_PCT,
-    path_planner: str = "grid",
+    path_planner: str = "visibility",
     limits: VehicleLimits | None = None,
     route_options: RouteOptions | None = None,
 ) -> SortieMissions:

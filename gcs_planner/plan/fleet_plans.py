@@ -49,7 +49,7 @@ def plan_fleet(
     rule: StopRule,
     vehicles: int,
     budget_s: float | None = None,
-    path_planner: str = "grid",
+    path_planner: str = "visibility",
     route_options: RouteOptions | None = None,
     legs: Legs | None = None,
 ) -> FleetPlan:

@@ -46,7 +46,7 @@ class SortiePlan:
         return tuple(tuple(v.name for v in r.visits) for r in self.routes)
 
 
-def leg_table(planned: Planned, path_planner: str = "grid", cache: LegCache | None = None) -> Legs:
+def leg_table(planned: Planned, path_planner: str = "visibility", cache: LegCache | None = None) -> Legs:
     """The obstacle-aware legs between start, finish and the visited points of the plan (the
     pipeline's leg cache makes this a look-up)."""
     plan = planned.plan
@@ -60,7 +60,7 @@ def plan_sorties(
     planned: Planned,
     rule: StopRule,
     budget_s: float,
-    path_planner: str = "grid",
+    path_planner: str = "visibility",
     route_options: RouteOptions | None = None,
     legs: Legs | None = None,
 ) -> SortiePlan:

@@ -211,15 +211,20 @@ def fit_fence(
     zones = _coarsened(options, fixed, store)
     for i, zone in enumerate(zones):
         zone.members = [i]
-    # merge neighbours while the fence is too large and a merge saves items
+    # merge neighbours while the fence is too large and a merge saves items; a pair's merge depends
+    # only on its two zones, so it is computed once however many rounds see the pair again
+    merges: dict[tuple[tuple[int, ...], tuple[int, ...]], _Zone | None] = {}
     while _over(_total(zones, fixed), store) and len(zones) > 1:
         best: tuple[int, int, int, _Zone] | None = None
         centres = np.array([[z.shape.centroid.x, z.shape.centroid.y] for z in zones])
         for a in range(len(zones)):
             near = np.argsort(np.hypot(*(centres - centres[a]).T))[1:6]
             for b in near.tolist():
-                need = min(FENCE_CLEARANCE_M, min(zones[a].gap_m, zones[b].gap_m))
-                m = _merged(zones[a], zones[b], parts, line, need)
+                key = (tuple(zones[a].members), tuple(zones[b].members))
+                if key not in merges:
+                    need = min(FENCE_CLEARANCE_M, min(zones[a].gap_m, zones[b].gap_m))
+                    merges[key] = _merged(zones[a], zones[b], parts, line, need)
+                m = merges[key]
                 if m is None:
                     continue
                 saved = zones[a].cost()[0] + zones[b].cost()[0] - m.cost()[0]

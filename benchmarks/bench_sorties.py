@@ -89,14 +89,15 @@ def main() -> int:
           f"{', '.join(f'{t:.0f}' for t in sm.times_s)})")  # fmt: skip
     rel = 100 * (planned_total / reference - 1)
     print(f"  total vs reference                  {rel:+8.2f} %  (<= +3 %: {met(rel <= 3)})")
-    if finish == 0:  # an independent floor: no split of any tour with that many sorties is shorter
-        nodes = [0, *tour]
-        mat = np.array([[times(a, b) if a != b else 0.0 for b in nodes] for a in nodes])
-        floor = min(sortie_lower_bound(mat, m) for m in range(bound, len(sm.missions) + 1))
-        print(
-            f"  lower bound, any {bound}-{len(sm.missions)} sorties   {floor:8.0f} s  "
-            f"(planned {100 * (planned_total / floor - 1):+.2f} % above it)"
-        )
+    # an independent floor: no split of any tour into that many sorties is shorter
+    nodes = [0, *tour]
+    mat = np.array([[times(a, b) if a != b else 0.0 for b in nodes] for a in nodes])
+    to_finish = None if finish == 0 else np.array([times(c, finish) for c in tour])
+    floor = min(sortie_lower_bound(mat, m, to_finish) for m in range(bound, len(sm.missions) + 1))
+    print(
+        f"  lower bound, any {bound}-{len(sm.missions)} sorties   {floor:8.0f} s  "
+        f"(planned {100 * (planned_total / floor - 1):+.2f} % above it)"
+    )
     print(
         f"  sorties vs ceil(total / usable)     {len(sm.missions)} vs {bound}  "
         f"(<= +1: {met(len(sm.missions) <= bound + 1)})"

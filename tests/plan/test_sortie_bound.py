@@ -15,17 +15,19 @@ from sortiekit import random_times
 from gcs_planner.plan.sortie_bound import sortie_lower_bound
 
 
-def best_with(m: int, t: np.ndarray) -> float:
-    """The cheapest m sorties from home and back over every checkpoint, by exhaustive search."""
+def best_with(m: int, t: np.ndarray, to_finish: np.ndarray | None = None) -> float:
+    """The cheapest m sorties from home and back over every checkpoint (the last one ending at the
+    finish when `to_finish` is given), by exhaustive search."""
     n = t.shape[0] - 1
     best = math.inf
     for perm in itertools.permutations(range(1, n + 1)):
         for cuts in itertools.combinations(range(1, n), m - 1):
             ends = (0, *cuts, n)
             total = 0.0
-            for a, b in itertools.pairwise(ends):
+            for k, (a, b) in enumerate(itertools.pairwise(ends)):
                 s = perm[a:b]
-                total += t[0, s[0]] + t[s[-1], 0] + sum(t[x, y] for x, y in itertools.pairwise(s))
+                last = t[s[-1], 0] if to_finish is None or k < m - 1 else to_finish[s[-1] - 1]
+                total += t[0, s[0]] + last + sum(t[x, y] for x, y in itertools.pairwise(s))
             best = min(best, total)
     return best
 
@@ -36,6 +38,18 @@ def test_the_bound_never_exceeds_the_best_sorties(n: int, seed: int, data: st.Da
     t = random_times(np.random.default_rng(seed), n + 1)
     m = data.draw(st.integers(1, n))
     assert sortie_lower_bound(t, m) <= best_with(m, t) + 1e-6
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 2**31 - 1), st.data())
+def test_with_a_finish_the_bound_never_exceeds_the_best_sorties(
+    n: int, seed: int, data: st.DataObject
+) -> None:
+    rng = np.random.default_rng(seed)
+    t = random_times(rng, n + 1)
+    to_finish = rng.uniform(5, 300, n)
+    m = data.draw(st.integers(1, n))
+    assert sortie_lower_bound(t, m, to_finish) <= best_with(m, t, to_finish) + 1e-6
 
 
 def test_one_checkpoint_per_sortie_is_the_bound_exactly() -> None:

@@ -40,7 +40,7 @@ def test_upload_sitl_flies_and_reports(tmp_path):
         assert (out / name).is_file(), name
     page = page_data((out / "map.html").read_text())  # rewritten after the flight, with the track
     track = json.loads((out / "flight.geojson").read_text())["features"][0]["geometry"]["coordinates"]
-    assert page["kind"] == "flight" and len(page["flight"]["track"]) == len(track)
+    assert page["kind"] == "flight" and len(page["flight"]["tracks"][0]["latlon"]) == len(track)
     assert [v["status"] for v in page["flight"]["visits"]] == ["reached"] * 8
 
 

@@ -391,12 +391,27 @@ def _check_duplicates(checkpoints: list[Checkpoint], frame: Frame, problems: lis
     on both sides of the antimeridian) are almost always a copy-paste slip."""
     if len(checkpoints) < 2:
         return
-    from scipy.spatial import cKDTree
-
     xy = frame.xy(np.array([c.lat for c in checkpoints]), np.array([c.lon for c in checkpoints]))
-    for i, j in sorted(cKDTree(xy).query_pairs(DUPLICATE_M)):
+    for i, j in _close_pairs(np.asarray(xy, dtype=np.float64), DUPLICATE_M):
         cp, first = checkpoints[j], checkpoints[i]
         problems.append(
             f"feature {cp.feature} ({brief(cp.name)}): duplicate checkpoint: same position as "
             f"feature {first.feature} ({brief(first.name)})"
         )
+
+
+DENSE_PAIRS_MAX = 2000  # checkpoints compared all against all (numpy) up to this many; beyond, a k-d tree
+
+
+def _close_pairs(xy: np.ndarray, r: float) -> list[tuple[int, int]]:
+    """Sorted pairs i < j with |xy[i] - xy[j]| <= r (cKDTree.query_pairs); without scipy for the
+    fields most commands see, whose import costs a quarter of a second of `plan`'s start."""
+    if len(xy) > DENSE_PAIRS_MAX:
+        from scipy.spatial import cKDTree
+
+        return sorted(cKDTree(xy).query_pairs(r))
+    out: list[tuple[int, int]] = []
+    for i in range(len(xy) - 1):
+        d = np.hypot(xy[i + 1 :, 0] - xy[i, 0], xy[i + 1 :, 1] - xy[i, 1])
+        out.extend((i, i + 1 + int(k)) for k in np.flatnonzero(d <= r))
+    return out

@@ -63,7 +63,9 @@ def sweep(
     rest = jobs[1:]
     if workers > 1 and len(rest) >= 8 and "fork" in mp.get_all_start_methods():
         with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
-            chunk = max(1, len(rest) // (4 * workers))
+            # small chunks: candidates differ in cost several-fold, and a last big chunk leaves the
+            # other worker idle (112 candidates: 4 a chunk, not 13)
+            chunk = max(1, len(rest) // (12 * workers))
             for k, res in enumerate(pool.map(_evaluate_remote, rest, chunksize=chunk)):
                 results.append((*res[:5], replace(res[5], scene=scene, grid=grid)))
                 if progress:

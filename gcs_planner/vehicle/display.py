@@ -204,6 +204,7 @@ class FleetDisplay:
         return _VehicleView(self, k)
 
     def _render(self) -> Any:
+        from rich.console import Group
         from rich.table import Table
         from rich.text import Text
 
@@ -222,9 +223,8 @@ class FleetDisplay:
                 _num(s.rel_alt_m, ".1f"), _num(s.ground_speed_m_s, ".1f"), bat, mode,
                 "ok" if s.connected else "[red]LOST[/red]",
             )  # fmt: skip
-        for text in self.texts:
-            t.add_row("", Text(text, style="dim"))  # a vehicle's text is not markup
-        return t
+        # the last events under the table, whole lines (a vehicle's text is not markup)
+        return Group(t, *(Text(text, style="dim") for text in self.texts))
 
     def _lines(self) -> None:
         for k, s in enumerate(self.statuses, 1):

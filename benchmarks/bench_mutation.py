@@ -57,14 +57,32 @@ MODULES: dict[str, list[str]] = {
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
 # the abort commands, their confirmation and the link-loss accounting; geojson.py's the error
-# messages that name a feature.
-ONLY: dict[str, tuple[str, ...]] = {
+# messages that name a feature. fence.py: all but the order in which zones are coarsened (`_coarsened`,
+# its `step` and `_tightness`: which fitting coarsening comes first decides how much extra ground is
+# fenced, never whether an obstacle is held or the store fits, which the rest of fit_fence ensures);
+# None stands for the module level (the store sizes and clearances).
+ONLY: dict[str, tuple[str | None, ...]] = {
     "gcs_planner/vehicle/fly.py": (
         "_mode_is",
         "_set_mode",
         "_abort",
         "_link",
         "close_open_loss",
+    ),
+    "gcs_planner/mission/fence.py": (
+        None,
+        "fence_cost",
+        "fits",
+        "cost",
+        "_largest_polygon",
+        "_circle_zone",
+        "_candidates",
+        "_merged",
+        "_total",
+        "_over",
+        "fit_fence",
+        "xy",
+        "zone_ring",
     ),
     "gcs_planner/field/geojson.py": ("describe", "_position", "_radius", "_check_names", "_check_duplicates"),
 }
@@ -226,7 +244,8 @@ def run_module(module: str, tests: list[str], timeout_s: float, argued_only: boo
             (Path(tmp) / "shared").symlink_to(shared)
         missing = [t for t in tests if not (clone / t.split("::")[0]).exists()]
         tests = [t for t in tests if t not in missing]
-        test_cmd = f"{sys.executable} -m pytest -x -q -p no:cacheprovider {' '.join(tests)}"
+        # -n 0: one process per mutant run (the project's addopts ask pytest-xdist for two workers)
+        test_cmd = f"{sys.executable} -m pytest -x -q -p no:cacheprovider -n 0 {' '.join(tests)}"
         cfg = Path(tmp) / "cr.toml"
         cfg.write_text(
             "[cosmic-ray]\n"

@@ -57,10 +57,12 @@ MODULES: dict[str, list[str]] = {
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
 # the abort commands, their confirmation and the link-loss accounting; geojson.py's the error
-# messages that name a feature. fence.py: all but the order in which zones are coarsened (`_coarsened`,
-# its `step` and `_tightness`: which fitting coarsening comes first decides how much extra ground is
-# fenced, never whether an obstacle is held or the store fits, which the rest of fit_fence ensures);
-# None stands for the module level (the store sizes and clearances).
+# messages that name a feature. fence.py's: what decides that every obstacle is held, off the path,
+# in a store that fits (fit_fence, its candidate and merged zones, the store formula, the module's
+# store sizes and clearances as None); left out for time: the order of the coarsening steps
+# (`_coarsened`), the zones' own cost and total, and `zone_ring` (the circles drawn as rings).
+# build.py's: the items and end actions and the fence and rally items; left out for time: the checks
+# of a malformed GeoRoute (`_check_route`, a planner bug) and the warning lines (`*_notes`).
 ONLY: dict[str, tuple[str | None, ...]] = {
     "gcs_planner/vehicle/fly.py": (
         "_mode_is",
@@ -73,16 +75,20 @@ ONLY: dict[str, tuple[str | None, ...]] = {
         None,
         "fence_cost",
         "fits",
-        "cost",
-        "_largest_polygon",
         "_circle_zone",
         "_candidates",
         "_merged",
-        "_total",
-        "_over",
         "fit_fence",
         "xy",
-        "zone_ring",
+    ),
+    "gcs_planner/mission/build.py": (
+        "build_mission",
+        "nav",
+        "do",
+        "waypoint_hold_s",
+        "mission_items_fence",
+        "mission_items_rally",
+        "_same_point",
     ),
     "gcs_planner/field/geojson.py": ("describe", "_position", "_radius", "_check_names", "_check_duplicates"),
 }

@@ -45,7 +45,7 @@ MODULES: dict[str, list[str]] = {
         V + "test_transfer_units.py",
     ],
     "gcs_planner/vehicle/transfer.py": [V + "test_transfer.py", V + "test_transfer_units.py"],
-    "gcs_planner/mission/fence.py": [M + "test_fence.py", M + "test_build.py"],
+    "gcs_planner/mission/fence.py": [M + "test_fence_store.py", M + "test_fence.py", M + "test_build.py"],
     "gcs_planner/mission/build.py": [M + "test_build.py", M + "test_end_actions.py", M + "test_formats.py"],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
     "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
@@ -96,7 +96,7 @@ ONLY: dict[str, tuple[str | None, ...]] = {
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
-GEOJSON = "gcs_planner/field/geojson.py"
+GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
 LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
@@ -143,6 +143,15 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, 'action == "hold"', "Eq_LtE"): "of rtl, land and hold only 'hold' is <= 'hold'",
     (FLY, "not self.s.connected and self.s.lost_since", "ReplaceAndWithOr"): "connected and lost_since "
     "change together (lost: False and a time; back: True and None), so either test alone decides",
+    (FENCE, "if c.area > 0 else 0.0", ""): "the zone is max(h, r): r, the area radius of the bounding "
+    "circle's polygon, is below h, the farthest obstacle point (on that circle), and the area is never 0 "
+    "(an obstacle has an area): whatever r becomes below h, or the else value, the zone is h",
+    (FENCE, "len(zones) > 1:", "Gt_"): "with one zone (or none) there is no pair: the loop finds no merge "
+    "and breaks",
+    (FENCE, "len(zones) > 1:", "NumberReplacer"): "> 0: with one zone there is no pair, the loop finds no "
+    "merge and breaks (> 2 is killed by the two crowns beside a full boundary)",
+    (FENCE, "len(rect.exterior.coords) == 5", "Eq_LtE"): "a rotated rectangle grown with mitred corners has "
+    "4 corners, 5 coordinates closed (a round one, grown from a point, more): never fewer",
     (GEOJSON, "if len(pos) > 2", "Gt_NotEq"): "a position of fewer than 2 values was refused above: "
     "!= 2 is > 2",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",

@@ -46,7 +46,12 @@ MODULES: dict[str, list[str]] = {
     ],
     "gcs_planner/vehicle/transfer.py": [V + "test_transfer.py", V + "test_transfer_units.py"],
     "gcs_planner/mission/fence.py": [M + "test_fence_store.py", M + "test_fence.py", M + "test_build.py"],
-    "gcs_planner/mission/build.py": [M + "test_build.py", M + "test_end_actions.py", M + "test_formats.py"],
+    "gcs_planner/mission/build.py": [
+        M + "test_build_items.py",
+        M + "test_build.py",
+        M + "test_end_actions.py",
+        M + "test_formats.py",
+    ],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
     "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
     "gcs_planner/mission/waypoints.py": [M + "test_formats.py", M + "test_export_readback.py"],

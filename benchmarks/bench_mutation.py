@@ -102,6 +102,8 @@ ONLY: dict[str, tuple[str | None, ...]] = {
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
 GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
+BUILD = "gcs_planner/mission/build.py"
+SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
 LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
@@ -157,6 +159,17 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "merge and breaks (> 2 is killed by the two crowns beside a full boundary)",
     (FENCE, "len(rect.exterior.coords) == 5", "Eq_LtE"): "a rotated rectangle grown with mitred corners has "
     "4 corners, 5 coordinates closed (a round one, grown from a point, more): never fewer",
+    (BUILD, 'ardu = autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,
+    (BUILD, 'if autopilot == "ardupilot" else options.hold_s', "Eq_LtE"): ONLY_AP,
+    (BUILD, 'options.end if options.end != "auto"', "NotEq_Gt"): "'auto' sorts before land, loiter and rtl: "
+    "> 'auto' is != 'auto'",
+    (BUILD, 'end == "rtl"', "Eq_GtE"): "of land, loiter and rtl only rtl is >= 'rtl'",
+    (BUILD, 'elif end == "land"', "Eq_LtE"): "of land and loiter (rtl is taken above) only land is <= 'land'",
+    (BUILD, 'if options.camera == "photo"', "Eq_GtE"): "of none and photo only photo is >= 'photo'",
+    (BUILD, "if i == 0 and not visit", "Eq_LtE"): "an index from enumerate is never negative: <= 0 is == 0",
+    (BUILD, "if i == last and not visit", "Eq_GtE"): "an index of the path never exceeds its last",
+    (BUILD, "current=1 if seq == 0 else 0", "Eq_LtE"): SEQ,
+    (BUILD, "current=int(seq == 0)", "Eq_LtE"): SEQ,
     (GEOJSON, "if len(pos) > 2", "Gt_NotEq"): "a position of fewer than 2 values was refused above: "
     "!= 2 is > 2",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",

@@ -90,6 +90,20 @@ def test_ardupilot_open_path_with_photos_and_gimbal_lands_at_the_finish() -> Non
     assert m.home_amsl_m == pytest.approx(AMSL, abs=1e-5)
 
 
+def test_px4_closed_tour_without_camera_returns_to_launch() -> None:
+    m = build_mission(sample_route(finish_is_start=True), MissionOptions(), "px4")
+    assert rows(m) == [
+        (3, 22, 1, 1, 0.0, 0.0, 0.0, NAN, *at(HOME)),
+        (2, 178, 0, 1, 1.0, SPEED, -1.0, 0.0, 0, 0, 0.0),
+        (3, 16, 0, 1, 0.0, 2.0, 0.0, NAN, *at(CORNERS[0])),
+        (3, 16, 0, 1, 2.0, 2.0, 0.0, NAN, *at(P1)),  # the default 2 s stop, no photo item
+        (3, 16, 0, 1, 2.0, 2.0, 0.0, NAN, *at(P2)),
+        (3, 16, 0, 1, 0.0, 2.0, 0.0, NAN, *at(CORNERS[1])),
+        (3, 16, 0, 1, 2.0, 2.0, 0.0, NAN, *at(P3)),
+        (2, 20, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0),  # RTL flies home itself: no waypoint there
+    ]
+
+
 def flown(m) -> list[tuple[int, int]]:
     return [(it.x_int, it.y_int) for it in m.items if it.command == 16 and it.frame == 3]
 
@@ -125,7 +139,8 @@ def test_an_open_path_loiters_at_its_finish_and_rtl_flies_the_finish_first() -> 
 def test_a_path_starting_away_from_home_flies_its_start() -> None:
     """Only a first vertex at home is the takeoff's own; elsewhere it is flown."""
     route = sample_route(finish_is_start=False)
-    for start in ((2.9003, 101.7007), (HOME[0], 101.7007), (2.9003, HOME[1])):
+    for start in ((2.9003, 101.7007), (HOME[0], 101.7007), (2.9003, HOME[1]), (2.8999, 101.7001),
+                  (HOME[0], 101.7001), (2.8999, HOME[1])):  # fmt: skip
         away = dataclasses.replace(route, path=(start, *route.path[1:]))
         assert flown(build_mission(away, MissionOptions(), "px4"))[0] == (e7(start[0]), e7(start[1]))
 

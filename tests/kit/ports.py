@@ -1,8 +1,9 @@
 """Ports and pipes for the tests, without races and without blocking forever.
 
-`claim_udp_port`: a free port (the kernel's pick for port 0) claimed with a lock file held for
-the rest of the process, so that two test processes on one machine never pick the same port
-between the probe and its use (the bind-close-reuse race). `LineReader`: readline with a timeout.
+`claim_udp_port` / `claim_tcp_port`: a free port (the kernel's pick for port 0) claimed with a lock
+file held for the rest of the process, so that two test processes on one machine never pick the
+same port between the probe and its use (the bind-close-reuse race). `LineReader`: readline with a
+timeout.
 """
 
 from __future__ import annotations
@@ -21,12 +22,20 @@ _held: list[int] = []  # lock file descriptors, held until the process ends
 
 
 def claim_udp_port(host: str = "127.0.0.1") -> int:
+    return _claim(socket.SOCK_DGRAM, "udp", host)
+
+
+def claim_tcp_port(host: str = "127.0.0.1") -> int:
+    return _claim(socket.SOCK_STREAM, "tcp", host)
+
+
+def _claim(kind: int, name: str, host: str) -> int:
     LOCKS.mkdir(exist_ok=True)
     for _ in range(100):
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        with socket.socket(socket.AF_INET, kind) as s:
             s.bind((host, 0))
             port = s.getsockname()[1]
-        fd = os.open(LOCKS / f"udp-{port}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+        fd = os.open(LOCKS / f"{name}-{port}.lock", os.O_CREAT | os.O_RDWR, 0o666)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -34,7 +43,7 @@ def claim_udp_port(host: str = "127.0.0.1") -> int:
             continue
         _held.append(fd)
         return port
-    raise RuntimeError("no free UDP port could be claimed")
+    raise RuntimeError(f"no free {name.upper()} port could be claimed")
 
 
 class LineReader:

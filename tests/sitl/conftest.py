@@ -6,7 +6,8 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
-from sitl_testkit import HOME, Gcs, free_port
+from ports import claim_udp_port
+from sitl_testkit import HOME, Gcs
 
 from sitl import SimConfig, SimVehicle
 from sitl.mission_protocol import MissionTiming
@@ -18,7 +19,7 @@ def sim() -> Iterator[Callable[..., tuple[SimVehicle, Gcs]]]:
     made: list[tuple[SimVehicle, Gcs]] = []
 
     def make(**kw: Any) -> tuple[SimVehicle, Gcs]:
-        port = free_port()
+        port = claim_udp_port()
         gcs = Gcs(f"udpin:127.0.0.1:{port}")
         kw.setdefault("home", HOME)
         kw.setdefault("mission_timing", MissionTiming(retry_s=0.3, retries=5))

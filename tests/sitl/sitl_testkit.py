@@ -1,8 +1,7 @@
-"""Helpers shared by the sitl tests: free ports, a raw pymavlink GCS, mission transfer."""
+"""Helpers shared by the sitl tests: a raw pymavlink GCS, mission transfer (ports: tests/kit/ports.py)."""
 
 from __future__ import annotations
 
-import socket
 import time
 from collections.abc import Callable
 from typing import Any
@@ -10,12 +9,6 @@ from typing import Any
 from pymavlink import mavutil
 
 HOME = (47.397742, 8.545594, 488.0)
-
-
-def free_port(kind: int = socket.SOCK_DGRAM) -> int:
-    with socket.socket(socket.AF_INET, kind) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Gcs:

@@ -7,7 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from sitl_testkit import Gcs, free_port
+from ports import LineReader, claim_udp_port
+from sitl_testkit import Gcs
 
 from sitl.__main__ import build_parser, config_from_args
 
@@ -57,7 +58,7 @@ def test_cli_parses_all_options():
 
 
 def test_cli_ready_line_heartbeat_and_sigterm():
-    port = free_port()
+    port = claim_udp_port()
     gcs = Gcs(f"udpin:127.0.0.1:{port}")
     proc = subprocess.Popen(
         [sys.executable, "-m", "sitl", "--home", "47.397742,8.545594,488",
@@ -65,7 +66,7 @@ def test_cli_ready_line_heartbeat_and_sigterm():
         cwd=ROOT, stdout=subprocess.PIPE, text=True,
     )  # fmt: skip
     try:
-        line = proc.stdout.readline()
+        line = LineReader(proc.stdout).line(timeout_s=30.0)
         assert line.startswith("sitl ready: px4") and f"udpin://0.0.0.0:{port}" in line
         hb = gcs.recv("HEARTBEAT", 5.0)
         assert hb is not None and hb.get_srcSystem() == 1

@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 import time
 
+from ports import claim_tcp_port
 from pymavlink.dialects.v20 import ardupilotmega as mav
-from sitl_testkit import HOME, Gcs, free_port, offset, upload
+from sitl_testkit import HOME, Gcs, offset, upload
 
 from sitl import SimConfig, SimVehicle
 from sitl.flight_model import FlightModel, Path
@@ -185,10 +186,18 @@ def test_link_drop_silences_both_directions_then_resumes(sim):
 
 
 def test_loss_is_seeded_and_roughly_right(sim):
+    """PX4 streams GLOBAL_POSITION_INT at 50 Hz of simulated time unasked (FACTS.md 3a): over
+    2 s of the vehicle's own clock (time_boot_ms) about 100 are sent, and half of them lost."""
     v, gcs = sim(loss_pct=50, seed=3)
-    n_pos = sum(m.get_type() == "GLOBAL_POSITION_INT" for m in gcs.drain(2.0))
-    assert 30 <= n_pos <= 70, n_pos  # PX4 streams it at 50 Hz unasked (FACTS.md 3a), half lost
-    assert v.link.stats.dropped_out > 0
+    first = last = gcs.recv("GLOBAL_POSITION_INT", 3.0)
+    got = 0
+    while last.time_boot_ms - first.time_boot_ms < 2000:
+        last = gcs.recv("GLOBAL_POSITION_INT", 3.0)
+        assert last is not None
+        got += 1
+    sent = (last.time_boot_ms - first.time_boot_ms) / 1000.0 * 50
+    assert 0.3 <= got / sent <= 0.7, (got, sent)
+    assert 0.4 <= v.link.stats.dropped_out / v.link.stats.sent <= 0.6
 
 
 def test_gps_noise_seeded(sim):
@@ -204,7 +213,7 @@ def test_gps_noise_seeded(sim):
 
 
 def test_tcp_server_transport():
-    port = free_port(kind=1)
+    port = claim_tcp_port()
     v = SimVehicle(SimConfig(tcp_server=port, autopilot="ardupilot", speedup=20)).start()
     try:
         gcs = Gcs(f"tcp:127.0.0.1:{port}")

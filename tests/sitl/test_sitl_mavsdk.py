@@ -17,7 +17,8 @@ from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceDa
 from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync, MavlinkMessage
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawError, MissionRawResult
 from mavsdk.asyncio.plugins.telemetry import LandedState, TelemetryAsync
-from sitl_testkit import HOME, free_port, offset
+from ports import claim_tcp_port, claim_udp_port
+from sitl_testkit import HOME, offset
 
 from sitl import SimConfig, SimVehicle
 
@@ -47,7 +48,7 @@ def run(coro: Any, timeout: float = 40.0) -> Any:
 
 
 def udp_vehicle(**kw: Any) -> tuple[SimVehicle, str]:
-    port = free_port()
+    port = claim_udp_port()
     kw.setdefault("home", HOME)
     v = SimVehicle(SimConfig(udp_target=("127.0.0.1", port), **kw)).start()
     return v, f"udpin://127.0.0.1:{port}"
@@ -144,7 +145,7 @@ async def fly(d: Drone, items: list[MissionItem], first_progress: int) -> list[t
 @pytest.mark.parametrize("ardupilot", [False, True], ids=["px4-udp", "ardupilot-tcp"])
 def test_mavsdk_full_mission(ardupilot: bool):
     if ardupilot:
-        port = free_port(kind=1)
+        port = claim_tcp_port()
         v = SimVehicle(SimConfig(home=HOME, autopilot="ardupilot", speedup=15, tcp_server=port)).start()
         url = f"tcpout://127.0.0.1:{port}"
     else:
@@ -273,7 +274,7 @@ def test_mavsdk_link_drop_then_resumes():
 def test_mavsdk_no_vehicle_times_out():
     async def scenario() -> None:
         t0 = time.monotonic()
-        async with mavsdk_session(f"udpin://127.0.0.1:{free_port()}", timeout_s=1.0) as d:
+        async with mavsdk_session(f"udpin://127.0.0.1:{claim_udp_port()}", timeout_s=1.0) as d:
             assert d is None
         assert time.monotonic() - t0 < 5
 

@@ -56,19 +56,22 @@ def test_float_mission_item_accepted_and_mission_request_answered(sim):
 
 
 def test_request_retransmitted_on_timeout_then_gives_up(sim):
+    """The retry timer is the link's (wall-clock, mission_protocol's docstring): what is pinned is
+    the count and that the vehicle gives up no earlier than four retry periods after the count
+    (a bound a loaded machine cannot break: it only makes things later), not how much later."""
     _, gcs = sim(mission_timing=MissionTiming(retry_s=0.2, retries=3))
-    gcs.mav.mission_count_send(1, 1, 2, 0)
     t0 = time.monotonic()
+    gcs.mav.mission_count_send(1, 1, 2, 0)
     seen = []
     while True:
         m = gcs.recv([*REQUESTS, "MISSION_ACK"], 3.0)
         assert m is not None
         if m.get_type() == "MISSION_ACK":
             break
-        seen.append((round(time.monotonic() - t0, 2), m.seq))
-    assert [s for _, s in seen] == [0, 0, 0, 0]  # first request + 3 retries, never answered
+        seen.append(m.seq)
+    assert seen == [0, 0, 0, 0]  # first request + 3 retries, never answered
     assert m.type == mav.MAV_MISSION_OPERATION_CANCELLED
-    assert 0.5 < time.monotonic() - t0 < 2.0
+    assert time.monotonic() - t0 >= 4 * 0.2
     assert download(gcs) == []  # nothing committed
 
 

@@ -157,6 +157,11 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "and breaks",
     (FENCE, "len(zones) > 1:", "NumberReplacer"): "> 0: with one zone there is no pair, the loop finds no "
     "merge and breaks (> 2 is killed by the two crowns beside a full boundary)",
+    (FENCE, "isinstance(coarse, Polygon) and coarse.buffer", "ReplaceAndWithOr"): "a polygon grown by "
+    "1.05 t and simplified with tolerance t (no point moves more than t) is one polygon and holds the "
+    "obstacle: both tests pass, and `or` decides the same",
+    (FENCE, "lat, lon = frame.latlon(np.array([[cx, cy]]))[0]", "NumberReplacer"): "frame.latlon of one "
+    "point is one row: [0] and [-1] are the same row",
     (FENCE, "len(rect.exterior.coords) == 5", "Eq_LtE"): "a rotated rectangle grown with mitred corners has "
     "4 corners, 5 coordinates closed (a round one, grown from a point, more): never fewer",
     (BUILD, 'ardu = autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,

@@ -288,17 +288,19 @@ def test_us_round_the_path_are_never_fenced_by_their_rectangle() -> None:
     assert plan.omitted == ("U 4",)
 
 
-def wavy_wall(x: float) -> Polygon:
-    """A wall 20 m long, 2 m thick, 3 m off the path, its far side a wave of 40 vertices."""
+def wavy_wall(x: float, near: float = 3.0) -> Polygon:
+    """A wall 20 m long, 2 m thick, `near` m off the path, its far side a wave of 40 vertices."""
     xs = np.linspace(x - 10, x + 10, 40)
-    far = np.column_stack([xs, 5.0 + 0.3 * np.sin(xs)])
-    return Polygon(np.vstack([[[x - 10, 3.0], [x + 10, 3.0]], far[::-1]]))
+    far = np.column_stack([xs, near + 2.0 + 0.3 * np.sin(xs)])
+    return Polygon(np.vstack([[[x - 10, near], [x + 10, near]], far[::-1]]))
 
 
-def test_long_walls_near_the_path_in_a_full_store_become_rectangles() -> None:
-    """Sixteen walls of 42 vertices 3 m off the path: their circles reach the path, so each is
-    held by its own rectangle, 4 items, 64 for PX4 exactly (no merge is needed then)."""
-    walls = [wavy_wall(40.0 * i) for i in range(16)]
+@pytest.mark.parametrize("near", [3.0, 0.6])
+def test_long_walls_near_the_path_in_a_full_store_become_rectangles(near) -> None:
+    """Sixteen walls of 42 vertices off the path: their circles reach the path, so each is held by
+    its own rectangle, 4 items, 64 for PX4 exactly (no merge is needed then). At 0.6 m the
+    rectangle (grown 5 cm) keeps 0.55 m: more than half the wall's distance, which is enough."""
+    walls = [wavy_wall(40.0 * i, near) for i in range(16)]
     names = [f"wall {i}" for i in range(16)]
     path_xy = np.array([[-50.0, 0.0], [700.0, 0.0]])
     plan = fit_fence(None, [ring_of(w) for w in walls], names, ll(path_xy), HOME, "px4")
@@ -315,3 +317,19 @@ def test_two_crowns_beside_a_full_boundary_share_one_circle() -> None:
     plan = fit_fence(boundary, [ring_of(o) for o in obstacles], ["a", "b"], ll(path_xy), HOME, "px4")
     zones = check(plan, obstacles, ["a", "b"], LineString(path_xy), "px4")
     assert plan.omitted == () and len(zones) == 1 and isinstance(zones[0], FenceCircle)
+
+
+def test_the_merge_that_saves_the_most_items_comes_first() -> None:
+    """A 52-vertex boundary, two parallel bars near the path (a rectangle each, one rectangle round
+    both saves 4 items) and three pairs of crowns far from it (a circle each, one round a pair saves
+    1): 66 items for PX4's 64. The one merge of the bars is enough; the crowns keep their circles."""
+    bars = [box(-5, 3.0, 5, 3.5), box(-5, 4.5, 5, 5.0)]
+    crowns_ = [Point(x + dx, 60.0).buffer(1.5, quad_segs=8) for x in (0.0, 40.0, 80.0) for dx in (0.0, 4.0)]
+    obstacles = bars + crowns_
+    names = [f"o{i}" for i in range(len(obstacles))]
+    path_xy = np.array([[-50.0, 0.0], [150.0, 0.0]])
+    boundary = ll(ngon(52, 300.0))
+    plan = fit_fence(boundary, [ring_of(o) for o in obstacles], names, ll(path_xy), HOME, "px4")
+    zones = check(plan, obstacles, names, LineString(path_xy), "px4")
+    assert plan.omitted == () and len(zones) == 7
+    assert sum(isinstance(z, FenceCircle) for z in zones) == 6

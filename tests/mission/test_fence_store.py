@@ -215,6 +215,30 @@ def test_four_crescents_round_the_path_fit_px4() -> None:
     assert plan.omitted == () and len(zones) == 4
 
 
+def test_a_small_crescent_close_to_the_path_is_coarsened_by_less() -> None:
+    """A crescent of 120 vertices at 0.4 scale, 3.3 m from the path in its mouth: coarsened by a
+    quarter of that distance (0.8 m) it fits PX4 and keeps its metre off the path; by 2 m it
+    would not keep off, and not coarsened at all it would not fit."""
+    shape = affinity.scale(crescent(), 0.4, 0.4, origin=(0, 0))
+    path_xy = np.array([[24.0, 0.0], [0.0, 0.0], [24.0, 0.4]])
+    line = LineString(path_xy)
+    plan = fit_fence(None, [ring_of(shape)], ["crescent"], ll(path_xy), HOME, "px4")
+    (zone,) = check(plan, [shape], ["crescent"], line, "px4")
+    assert isinstance(zone, FencePolygon) and len(zone.vertices) < 64
+
+
+def test_the_bytes_end_at_560_exactly() -> None:
+    """ArduCopter: 560 bytes fit, 561 hang the vehicle (module docstring of mission.fence)."""
+    from gcs_planner.mission.fence import fits
+
+    circle = FenceCircle(False, HOME[0], HOME[1], 3.0)
+    at_560 = [FencePolygon(False, ll(ngon(61, 100.0))), *[circle] * 5]  # 4 + 490 + 65 + 1
+    at_561 = [FencePolygon(False, ll(ngon(66, 100.0))), *[circle] * 2]  # 4 + 530 + 26 + 1
+    assert (store_bytes(at_560), store_bytes(at_561)) == (560, 561)
+    assert fits(at_560, "ardupilot") and not fits(at_561, "ardupilot")
+    assert fits([circle] * 64, "px4") and not fits([circle] * 65, "px4")
+
+
 def test_bars_that_fit_only_merged_are_all_held() -> None:
     """Twenty pairs of parallel bars 3 m off the path: each bar is a rectangle (its circle reaches
     the path), 160 items for PX4's 64; a rectangle round both bars of a pair saves four items and

@@ -164,6 +164,7 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "point is one row: [0] and [-1] are the same row",
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitXor"): "8 n has bit 1 clear: 2 ^ 8 n is 2 + 8 n",
     (FENCE, "t >= 0.05", "GtE_Gt"): FLOAT_EDGE,
+    (FENCE, ">= need", "GtE_Gt"): FLOAT_EDGE,
     (FENCE, "len(rect.exterior.coords) == 5", "Eq_LtE"): "a rotated rectangle grown with mitred corners has "
     "4 corners, 5 coordinates closed (a round one, grown from a point, more): never fewer",
     (BUILD, 'ardu = autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,

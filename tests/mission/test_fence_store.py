@@ -357,3 +357,19 @@ def test_the_merge_that_saves_the_most_items_comes_first() -> None:
     zones = check(plan, obstacles, names, LineString(path_xy), "px4")
     assert plan.omitted == () and len(zones) == 7
     assert sum(isinstance(z, FenceCircle) for z in zones) == 6
+
+
+def test_a_merge_partner_fifth_in_line_is_found() -> None:
+    """Two bars on one side of the path, each with four crowns nearer to it across the path: the
+    other bar is each bar's fifth nearest zone, and the one merge that saves four items."""
+    bars = [box(-4, 3.0, 4, 3.5), box(8, 3.0, 16, 3.5)]
+    crowns_ = [Point(x, -3.0).buffer(0.5, quad_segs=8) for x in (-3, -1, 1, 3, 13, 15, 17, 19)]
+    obstacles = bars + crowns_
+    names = [f"o{i}" for i in range(len(obstacles))]
+    path_xy = np.array([[-20.0, 0.0], [40.0, 0.0]])
+    boundary = ll(ngon(52, 300.0))  # 52 + 8 + 8 = 68 items for PX4's 64
+    plan = fit_fence(boundary, [ring_of(o) for o in obstacles], names, ll(path_xy), HOME, "px4")
+    zones = check(plan, obstacles, names, LineString(path_xy), "px4")
+    assert plan.omitted == () and len(zones) == 9
+    (rect,) = [z for z in zones if isinstance(z, FencePolygon)]
+    assert all(holds(rect, b) for b in bars)

@@ -373,3 +373,18 @@ def test_a_merge_partner_fifth_in_line_is_found() -> None:
     assert plan.omitted == () and len(zones) == 9
     (rect,) = [z for z in zones if isinstance(z, FencePolygon)]
     assert all(holds(rect, b) for b in bars)
+
+
+def test_a_merge_that_saves_nothing_is_not_made() -> None:
+    """A 61-vertex boundary, a flat triangle along the path (3 items: its circle would reach the
+    path, its rectangle costs more) and a crown beside it (a circle): 65 items for PX4's 64. One
+    rectangle round both would cost 4, saving nothing: the crown, farther from the path, is left
+    out, and the triangle kept."""
+    obstacles = [Polygon([(-5, 3.0), (5, 3.0), (0, 3.5)]), Point(6.5, 3.7).buffer(0.5, quad_segs=8)]
+    path_xy = np.array([[-20.0, 0.0], [20.0, 0.0]])
+    boundary = ll(ngon(61, 300.0))
+    plan = fit_fence(
+        boundary, [ring_of(o) for o in obstacles], ["triangle", "crown"], ll(path_xy), HOME, "px4"
+    )
+    (zone,) = check(plan, obstacles, ["triangle", "crown"], LineString(path_xy), "px4")
+    assert plan.omitted == ("crown",) and len(zone.vertices) == 3

@@ -163,6 +163,12 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FENCE, "lat, lon = frame.latlon(np.array([[cx, cy]]))[0]", "NumberReplacer"): "frame.latlon of one "
     "point is one row: [0] and [-1] are the same row",
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitXor"): "8 n has bit 1 clear: 2 ^ 8 n is 2 + 8 n",
+    (FENCE, "math.sqrt(c.area / math.pi)", "Div_FloorDiv"): "a smaller r: the zone is max(h, r) = h all "
+    "the same (see the argument of this line's condition)",
+    (FENCE, ", 0.0)", "NumberReplacer"): "the frame's origin height (the line's only 0.0) moves "
+    "every projected point by far less than a millimetre within 20 km",
+    (FENCE, "else Point(path_xy[0])", "NumberReplacer"): "the Point branch is a path of one vertex: [0] and "
+    "[-1] are the same",
     (FENCE, "t >= 0.05", "GtE_Gt"): FLOAT_EDGE,
     (FENCE, ">= need", "GtE_Gt"): FLOAT_EDGE,
     (FENCE, "len(rect.exterior.coords) == 5", "Eq_LtE"): "a rotated rectangle grown with mitred corners has "

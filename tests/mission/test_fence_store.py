@@ -349,7 +349,7 @@ def test_the_merge_that_saves_the_most_items_comes_first() -> None:
     1): 66 items for PX4's 64. The one merge of the bars is enough; the crowns keep their circles."""
     bars = [box(-5, 3.0, 5, 3.5), box(-5, 4.5, 5, 5.0)]
     crowns_ = [Point(x + dx, 60.0).buffer(1.5, quad_segs=8) for x in (0.0, 40.0, 80.0) for dx in (0.0, 4.0)]
-    obstacles = bars + crowns_
+    obstacles = crowns_ + bars  # the crowns' merges are looked at first
     names = [f"o{i}" for i in range(len(obstacles))]
     path_xy = np.array([[-50.0, 0.0], [150.0, 0.0]])
     boundary = ll(ngon(52, 300.0))

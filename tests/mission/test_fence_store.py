@@ -388,3 +388,17 @@ def test_a_merge_that_saves_nothing_is_not_made() -> None:
     )
     (zone,) = check(plan, obstacles, ["triangle", "crown"], LineString(path_xy), "px4")
     assert plan.omitted == ("crown",) and len(zone.vertices) == 3
+
+
+def test_without_a_boundary_561_bytes_are_refused_too() -> None:
+    """No boundary: eleven bars near the path (rectangles, 34 bytes each) and fourteen crowns
+    (circles, 13 bytes) are 4 + 374 + 182 + 1 = 561 bytes, one more than ArduCopter takes: the
+    fence must give up some bytes (a merge of two bars), not stop there."""
+    bars = [box(30.0 * i - 5, 3.0, 30.0 * i + 5, 3.5) for i in range(11)]
+    crowns_ = [Point(20.0 * i, 60.0).buffer(1.5, quad_segs=8) for i in range(14)]
+    obstacles = bars + crowns_
+    names = [f"o{i}" for i in range(len(obstacles))]
+    path_xy = np.array([[-50.0, 0.0], [400.0, 0.0]])
+    plan = fit_fence(None, [ring_of(o) for o in obstacles], names, ll(path_xy), HOME, "ardupilot")
+    zones = check(plan, obstacles, names, LineString(path_xy), "ardupilot")
+    assert plan.omitted == () and store_bytes(zones) < 561

@@ -173,6 +173,11 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FENCE, ">= need", "GtE_Gt"): FLOAT_EDGE,
     (FENCE, "len(rect.exterior.coords) == 5", "Eq_LtE"): "a rotated rectangle grown with mitred corners has "
     "4 corners, 5 coordinates closed (a round one, grown from a point, more): never fewer",
+    (
+        BUILD,
+        "def nav(command: int, lat: float, lon: float, z: float, p1=0.0, p2=0.0, p3=0.0, p4=0.0)",
+        "NumberReplacer",
+    ): "every call of nav passes all four params: its defaults are never used",
     (BUILD, 'ardu = autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,
     (BUILD, 'if autopilot == "ardupilot" else options.hold_s', "Eq_LtE"): ONLY_AP,
     (BUILD, 'options.end if options.end != "auto"', "NotEq_Gt"): "'auto' sorts before land, loiter and rtl: "

@@ -178,6 +178,12 @@ ARGUED: dict[tuple[str, str, str], str] = {
         "def nav(command: int, lat: float, lon: float, z: float, p1=0.0, p2=0.0, p3=0.0, p4=0.0)",
         "NumberReplacer",
     ): "every call of nav passes all four params: its defaults are never used",
+    (
+        BUILD,
+        "            continue",
+        "ReplaceContinueWithBreak",
+    ): "the only skip that continues late is on the "
+    "last vertex (i == last): break ends the loop there just the same",
     (BUILD, 'ardu = autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,
     (BUILD, 'if autopilot == "ardupilot" else options.hold_s', "Eq_LtE"): ONLY_AP,
     (BUILD, 'options.end if options.end != "auto"', "NotEq_Gt"): "'auto' sorts before land, loiter and rtl: "

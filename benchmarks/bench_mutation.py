@@ -151,8 +151,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, "not self.s.connected and self.s.lost_since", "ReplaceAndWithOr"): "connected and lost_since "
     "change together (lost: False and a time; back: True and None), so either test alone decides",
     (FENCE, "if c.area > 0 else 0.0", ""): "the zone is max(h, r): r, the area radius of the bounding "
-    "circle's polygon, is below h, the farthest obstacle point (on that circle), and the area is never 0 "
-    "(an obstacle has an area): whatever r becomes below h, or the else value, the zone is h",
+    "circle's polygon, is below h, the farthest obstacle point (on that circle); whatever r becomes at or "
+    "below h (0, -1, a smaller root) the zone is h (a larger else value is killed)",
     (FENCE, "len(zones) > 1:", "Gt_"): "with one zone (or none) there is no pair: the loop finds no merge "
     "and breaks",
     (FENCE, "len(zones) > 1:", "NumberReplacer"): "> 0: with one zone there is no pair, the loop finds no "

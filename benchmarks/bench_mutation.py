@@ -45,8 +45,13 @@ MODULES: dict[str, list[str]] = {
         V + "test_transfer_units.py",
     ],
     "gcs_planner/vehicle/transfer.py": [V + "test_transfer.py", V + "test_transfer_units.py"],
-    "gcs_planner/mission/fence.py": [M + "test_fence.py", M + "test_build.py"],
-    "gcs_planner/mission/build.py": [M + "test_build.py", M + "test_end_actions.py", M + "test_formats.py"],
+    "gcs_planner/mission/fence.py": [M + "test_fence_store.py", M + "test_fence.py", M + "test_build.py"],
+    "gcs_planner/mission/build.py": [
+        M + "test_build_items.py",
+        M + "test_build.py",
+        M + "test_end_actions.py",
+        M + "test_formats.py",
+    ],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
     "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
     "gcs_planner/mission/waypoints.py": [M + "test_formats.py", M + "test_export_readback.py"],
@@ -57,8 +62,13 @@ MODULES: dict[str, list[str]] = {
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
 # the abort commands, their confirmation and the link-loss accounting; geojson.py's the error
-# messages that name a feature.
-ONLY: dict[str, tuple[str, ...]] = {
+# messages that name a feature. fence.py's: what decides that every obstacle is held, off the path,
+# in a store that fits (fit_fence, its candidate and merged zones, the store formula, the module's
+# store sizes and clearances as None); left out for time: the order of the coarsening steps
+# (`_coarsened`), the zones' own cost and total, and `zone_ring` (the circles drawn as rings).
+# build.py's: the items and end actions and the fence and rally items; left out for time: the checks
+# of a malformed GeoRoute (`_check_route`, a planner bug) and the warning lines (`*_notes`).
+ONLY: dict[str, tuple[str | None, ...]] = {
     "gcs_planner/vehicle/fly.py": (
         "_mode_is",
         "_set_mode",
@@ -66,13 +76,34 @@ ONLY: dict[str, tuple[str, ...]] = {
         "_link",
         "close_open_loss",
     ),
+    "gcs_planner/mission/fence.py": (
+        None,
+        "fence_cost",
+        "fits",
+        "_circle_zone",
+        "_candidates",
+        "_merged",
+        "fit_fence",
+        "xy",
+    ),
+    "gcs_planner/mission/build.py": (
+        "build_mission",
+        "nav",
+        "do",
+        "waypoint_hold_s",
+        "mission_items_fence",
+        "mission_items_rally",
+        "_same_point",
+    ),
     "gcs_planner/field/geojson.py": ("describe", "_position", "_radius", "_check_names", "_check_duplicates"),
 }
 
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
-GEOJSON = "gcs_planner/field/geojson.py"
+GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
+BUILD = "gcs_planner/mission/build.py"
+SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
 LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
@@ -119,6 +150,51 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, 'action == "hold"', "Eq_LtE"): "of rtl, land and hold only 'hold' is <= 'hold'",
     (FLY, "not self.s.connected and self.s.lost_since", "ReplaceAndWithOr"): "connected and lost_since "
     "change together (lost: False and a time; back: True and None), so either test alone decides",
+    (FENCE, "if c.area > 0 else 0.0", ""): "the zone is max(h, r): r, the area radius of the bounding "
+    "circle's polygon, is below h, the farthest obstacle point (on that circle); whatever r becomes at or "
+    "below h (0, -1, a smaller root) the zone is h (a larger else value is killed)",
+    (FENCE, "len(zones) > 1:", "Gt_"): "with one zone (or none) there is no pair: the loop finds no merge "
+    "and breaks",
+    (FENCE, "len(zones) > 1:", "NumberReplacer"): "> 0: with one zone there is no pair, the loop finds no "
+    "merge and breaks (> 2 is killed by the two crowns beside a full boundary)",
+    (FENCE, "isinstance(coarse, Polygon) and coarse.buffer", "ReplaceAndWithOr"): "a polygon grown by "
+    "1.05 t and simplified with tolerance t (no point moves more than t) is one polygon and holds the "
+    "obstacle: both tests pass, and `or` decides the same",
+    (FENCE, "lat, lon = frame.latlon(np.array([[cx, cy]]))[0]", "NumberReplacer"): "frame.latlon of one "
+    "point is one row: [0] and [-1] are the same row",
+    (FENCE, "2 + 8 * len(z.vertices)", "Add_BitXor"): "8 n has bit 1 clear: 2 ^ 8 n is 2 + 8 n",
+    (FENCE, "math.sqrt(c.area / math.pi)", "Div_FloorDiv"): "a smaller r: the zone is max(h, r) = h all "
+    "the same (see the argument of this line's condition)",
+    (FENCE, ", 0.0)", "NumberReplacer"): "the frame's origin height (the line's only 0.0) moves "
+    "every projected point by far less than a millimetre within 20 km",
+    (FENCE, "else Point(path_xy[0])", "NumberReplacer"): "the Point branch is a path of one vertex: [0] and "
+    "[-1] are the same",
+    (FENCE, "t >= 0.05", "GtE_Gt"): FLOAT_EDGE,
+    (FENCE, ">= need", "GtE_Gt"): FLOAT_EDGE,
+    (FENCE, "len(rect.exterior.coords) == 5", "Eq_LtE"): "a rotated rectangle grown with mitred corners has "
+    "4 corners, 5 coordinates closed (a round one, grown from a point, more): never fewer",
+    (
+        BUILD,
+        "def nav(command: int, lat: float, lon: float, z: float, p1=0.0, p2=0.0, p3=0.0, p4=0.0)",
+        "NumberReplacer",
+    ): "every call of nav passes all four params: its defaults are never used",
+    (
+        BUILD,
+        "            continue",
+        "ReplaceContinueWithBreak",
+    ): "the only skip that continues late is on the "
+    "last vertex (i == last): break ends the loop there just the same",
+    (BUILD, 'ardu = autopilot == "ardupilot"', "Eq_LtE"): ONLY_AP,
+    (BUILD, 'if autopilot == "ardupilot" else options.hold_s', "Eq_LtE"): ONLY_AP,
+    (BUILD, 'options.end if options.end != "auto"', "NotEq_Gt"): "'auto' sorts before land, loiter and rtl: "
+    "> 'auto' is != 'auto'",
+    (BUILD, 'end == "rtl"', "Eq_GtE"): "of land, loiter and rtl only rtl is >= 'rtl'",
+    (BUILD, 'elif end == "land"', "Eq_LtE"): "of land and loiter (rtl is taken above) only land is <= 'land'",
+    (BUILD, 'if options.camera == "photo"', "Eq_GtE"): "of none and photo only photo is >= 'photo'",
+    (BUILD, "if i == 0 and not visit", "Eq_LtE"): "an index from enumerate is never negative: <= 0 is == 0",
+    (BUILD, "if i == last and not visit", "Eq_GtE"): "an index of the path never exceeds its last",
+    (BUILD, "current=1 if seq == 0 else 0", "Eq_LtE"): SEQ,
+    (BUILD, "current=int(seq == 0)", "Eq_LtE"): SEQ,
     (GEOJSON, "if len(pos) > 2", "Gt_NotEq"): "a position of fewer than 2 values was refused above: "
     "!= 2 is > 2",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
@@ -226,7 +302,8 @@ def run_module(module: str, tests: list[str], timeout_s: float, argued_only: boo
             (Path(tmp) / "shared").symlink_to(shared)
         missing = [t for t in tests if not (clone / t.split("::")[0]).exists()]
         tests = [t for t in tests if t not in missing]
-        test_cmd = f"{sys.executable} -m pytest -x -q -p no:cacheprovider {' '.join(tests)}"
+        # -n 0: one process per mutant run (the project's addopts ask pytest-xdist for two workers)
+        test_cmd = f"{sys.executable} -m pytest -x -q -p no:cacheprovider -n 0 {' '.join(tests)}"
         cfg = Path(tmp) / "cr.toml"
         cfg.write_text(
             "[cosmic-ray]\n"

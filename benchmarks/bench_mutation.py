@@ -54,7 +54,11 @@ MODULES: dict[str, list[str]] = {
     ],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
     "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
-    "gcs_planner/mission/waypoints.py": [M + "test_formats.py", M + "test_export_readback.py"],
+    "gcs_planner/mission/waypoints.py": [
+        M + "test_formats.py",
+        M + "test_export_readback.py",
+        M + "test_waypoints_reader.py",
+    ],
     "gcs_planner/mission/kml.py": [M + "test_export_readback.py", M + "test_formats.py"],
     "gcs_planner/mission/route_geojson.py": [M + "test_export_readback.py", M + "test_formats.py"],
     "gcs_planner/mission/export.py": [M + "test_formats.py", M + "test_export_readback.py"],

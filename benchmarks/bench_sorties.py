@@ -8,7 +8,9 @@ Sorties (25-minute batteries, 20 % reserve: 1200 s usable per sortie):
 - number of sorties against ceil(total / usable) -- at most one more;
 - against an independent floor: the Held-Karp-style lower bound of plan/sortie_bound.py on any
   set of that many sorties over the same leg times (no tour of the tool's in it);
-- planning time (plan + sorties) against the single-tour plan -- at most 1.5x.
+- planning time (the route, then the sorties and their missions) against the single-tour plan
+  (the route and its one mission, as `plan` makes them) -- at most 1.5x; `--cli` also times the
+  whole `gcs-plan plan` command with and without --endurance-s.
 Fleet of 4 (no endurance): makespan against the best the tool finds with no time limit (the
 route GA with 10x its stall budget and no cap) -- within 5 %.
 Times are the flight-time model's (PX4 defaults, arm to disarm), vehicle seconds; planning times
@@ -19,7 +21,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -29,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from gcs_planner.field.nodes import node_points  # noqa: E402
-from gcs_planner.mission import MissionOptions  # noqa: E402
+from gcs_planner.mission import MissionOptions, build_mission  # noqa: E402
 from gcs_planner.mission.fleet import plan_fleet_missions  # noqa: E402
 from gcs_planner.mission.sorties import plan_sortie_missions, stop_rule, usable_s  # noqa: E402
 from gcs_planner.plan.flight_time import VehicleLimits  # noqa: E402
@@ -52,20 +57,29 @@ def main() -> int:
     ap.add_argument("--endurance-s", type=float, default=1500.0)
     ap.add_argument("--reserve-pct", type=float, default=20.0)
     ap.add_argument("--vehicles", type=int, default=4)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--cli", action="store_true", help="also time the whole `plan` command both ways")
     args = ap.parse_args()
     field = Path(args.field)
     opts = MissionOptions()
-    t0 = time.perf_counter()
-    planned = plan_field(field, PlanOptions())
-    plan_s = time.perf_counter() - t0
+    # the single-tour plan as `plan` makes it: the route and its one mission (fence included);
+    # each figure the median of --repeats runs (the machine is shared)
+    plan_runs, single_runs, sortie_runs = [], [], []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        planned = plan_field(field, PlanOptions())
+        plan_runs.append(time.perf_counter() - t0)
+        build_mission(planned.route, opts, "px4")
+        single_runs.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        sm = plan_sortie_missions(planned, opts, "px4", args.endurance_s, args.reserve_pct)
+        sortie_runs.append(time.perf_counter() - t0)
+    plan_s, single_s, sortie_s = (statistics.median(r) for r in (plan_runs, single_runs, sortie_runs))
     print(
         f"{field.name}: {len(planned.plan.order)} checkpoints, path {planned.plan.length_m:.0f} m, "
         f"plan {plan_s:.2f} s"
     )
 
-    t0 = time.perf_counter()
-    sm = plan_sortie_missions(planned, opts, "px4", args.endurance_s, args.reserve_pct)
-    sortie_s = time.perf_counter() - t0
     usable = usable_s(args.endurance_s, args.reserve_pct)
     total = sum(sm.times_s)
     # the reference: the single tour cut at its best places, priced by the same model
@@ -106,11 +120,30 @@ def main() -> int:
         f"  longest sortie                      {max(sm.times_s):8.0f} s  "
         f"(<= {usable:.0f}: {met(max(sm.times_s) <= usable)})"
     )
-    ratio = (plan_s + sortie_s) / plan_s
+    ratio = (plan_s + sortie_s) / single_s
     print(
-        f"  planning: plan {plan_s:.2f} s + sorties {sortie_s:.2f} s = {ratio:.2f}x  "
-        f"(<= 1.5x: {met(ratio <= 1.5)})"
+        f"  planning: route {plan_s:.2f} s + sorties and their missions {sortie_s:.2f} s = "
+        f"{ratio:.2f}x the single-tour plan with its mission ({single_s:.2f} s)  (<= 1.5x: {met(ratio <= 1.5)});"
+        f" {(plan_s + sortie_s) / plan_s:.2f}x the route alone"
     )
+    if args.cli:
+        cmd = [sys.executable, "-m", "gcs_planner", "plan", str(field), "-o"]
+        walls = []
+        for extra in (
+            [],
+            ["--endurance-s", f"{args.endurance_s:g}", "--reserve-pct", f"{args.reserve_pct:g}"],
+        ):
+            runs = []
+            for _ in range(args.repeats):
+                with tempfile.TemporaryDirectory() as out:
+                    t0 = time.perf_counter()
+                    subprocess.run([*cmd, out, *extra], check=True, capture_output=True)
+                    runs.append(time.perf_counter() - t0)
+            walls.append(statistics.median(runs))
+        print(
+            f"  the whole command: `gcs-plan plan` {walls[0]:.2f} s, with --endurance-s {walls[1]:.2f} s = "
+            f"{walls[1] / walls[0]:.2f}x (wall, every output written)"
+        )
 
     t0 = time.perf_counter()
     fm = plan_fleet_missions(planned, opts, "px4", args.vehicles)

@@ -22,8 +22,8 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from functools import partial
+from dataclasses import dataclass, field
+from functools import lru_cache, partial
 
 import numpy as np
 import shapely
@@ -76,12 +76,20 @@ class _Zone:
     circle: tuple[float, float, float] | None  # (x, y, r) when the zone is a circle
     members: list[int]  # obstacle part indices it contains
     gap_m: float  # its distance from the path
+    _cost: tuple[int, int] | None = field(default=None, repr=False)  # the merging loop asks often
+    _centre: tuple[float, float] | None = field(default=None, repr=False)
 
     def cost(self) -> tuple[int, int]:
-        if self.circle is not None:
-            return 1, 13
-        n = len(self.shape.exterior.coords) - 1
-        return n, 2 + 8 * n
+        if self._cost is None:
+            n = 1 if self.circle is not None else len(self.shape.exterior.coords) - 1
+            self._cost = (1, 13) if self.circle is not None else (n, 2 + 8 * n)
+        return self._cost
+
+    def centre(self) -> tuple[float, float]:
+        if self._centre is None:
+            c = self.shape.centroid
+            self._centre = (float(c.x), float(c.y))
+        return self._centre
 
 
 def _largest_polygon(geom: BaseGeometry) -> Polygon:
@@ -100,15 +108,14 @@ def _circle_zone(geom: BaseGeometry) -> tuple[float, float, float]:
     return float(centre.x), float(centre.y), far + GROW_M
 
 
-def _candidates(poly: Polygon, line: BaseGeometry, need: float) -> list[_Zone]:
+def _candidates(poly: Polygon, line: BaseGeometry, need: float, shapes: _Cover) -> list[_Zone]:
     """Zones containing `poly` that keep `need` off the path, cheapest first (the raw one last)."""
     out: list[_Zone] = []
-    x, y, r = _circle_zone(poly)
+    (x, y, r), disc, rect = shapes
     gap = float(line.distance(Point(x, y))) - r
     if gap >= need:
-        out.append(_Zone(Point(x, y).buffer(r, quad_segs=32), (x, y, r), [], gap))
-    rect = poly.minimum_rotated_rectangle.buffer(GROW_M, join_style="mitre")
-    if isinstance(rect, Polygon) and len(rect.exterior.coords) == 5 and rect.distance(line) >= need:
+        out.append(_Zone(disc, (x, y, r), [], gap))
+    if rect is not None and rect.distance(line) >= need:
         out.append(_Zone(rect, None, [], float(rect.distance(line))))
     t = min(MAX_TOLERANCE_M, float(line.distance(poly)) / 4.0)
     if len(poly.exterior.coords) > 9 and t >= 0.05:
@@ -156,20 +163,57 @@ def _coarsened(options: list[list[_Zone]], fixed: tuple[int, int], store: FenceS
     return [c[k] for c, k in zip(options, pick, strict=True)]
 
 
-def _merged(a: _Zone, b: _Zone, parts: list[Polygon], line: BaseGeometry, need: float) -> _Zone | None:
+def _merged(a: _Zone, b: _Zone, shapes: _FieldShapes, line: BaseGeometry, need: float) -> _Zone | None:
     """The cheapest zone covering both zones' obstacles that keeps `need` off the path."""
     members = a.members + b.members
-    union = shapely.union_all([parts[i] for i in members])
-    best: _Zone | None = None
-    x, y, r = _circle_zone(union)
+    (x, y, r), disc, rect = shapes.cover(tuple(sorted(members)))
     gap = float(line.distance(Point(x, y))) - r
     if gap >= need:
-        best = _Zone(Point(x, y).buffer(r, quad_segs=32), (x, y, r), members, gap)
-    else:
-        rect = union.minimum_rotated_rectangle.buffer(GROW_M, join_style="mitre")
-        if isinstance(rect, Polygon) and len(rect.exterior.coords) == 5 and rect.distance(line) >= need:
-            best = _Zone(rect, None, members, float(rect.distance(line)))
-    return best
+        return _Zone(disc, (x, y, r), members, gap)
+    if rect is not None and rect.distance(line) >= need:
+        return _Zone(rect, None, members, float(rect.distance(line)))
+    return None
+
+
+_Cover = tuple[tuple[float, float, float], Polygon, "Polygon | None"]  # circle, its disc, rectangle
+
+
+@dataclass
+class _FieldShapes:
+    """What of a fence does not depend on the path: the obstacle parts and the covering circle and
+    rectangle of any set of them. A field's sorties (or a fleet's vehicles) fit one fence each on
+    the same obstacles, and most of a fit's time is these shapes, so they are kept between fits."""
+
+    parts: list[Polygon]
+    covers: dict[tuple[int, ...], _Cover] = field(default_factory=dict)
+
+    def cover(self, members: tuple[int, ...]) -> _Cover:
+        got = self.covers.get(members)
+        if got is None:
+            geom = (
+                self.parts[members[0]]
+                if len(members) == 1
+                else shapely.union_all([self.parts[i] for i in members])
+            )
+            x, y, r = _circle_zone(geom)
+            rect = geom.minimum_rotated_rectangle.buffer(GROW_M, join_style="mitre")
+            ok = isinstance(rect, Polygon) and len(rect.exterior.coords) == 5
+            got = self.covers[members] = (
+                (x, y, r),
+                Point(x, y).buffer(r, quad_segs=32),
+                rect if ok else None,
+            )
+        return got
+
+
+@lru_cache(maxsize=4)
+def _field_shapes(home: LatLon, obstacles: tuple[tuple[LatLon, ...], ...]) -> _FieldShapes:
+    frame = Frame(home[0], home[1], 0.0)
+    parts = []
+    for ring in obstacles:
+        arr = np.asarray(ring, dtype=float)
+        parts.append(_largest_polygon(shapely.make_valid(Polygon(frame.xy(arr[:, 0], arr[:, 1])))))
+    return _FieldShapes(parts)
 
 
 def _total(zones: list[_Zone], fixed: tuple[int, int]) -> tuple[int, int]:
@@ -204,9 +248,11 @@ def fit_fence(
     line = LineString(path_xy) if len(path_xy) > 1 else Point(path_xy[0])
     head: list[FenceZone] = [FencePolygon(True, tuple(boundary))] if boundary is not None else []
     fixed = fence_cost(head) if head else (0, 5)
-    parts = [_largest_polygon(shapely.make_valid(Polygon(xy(ring)))) for ring in obstacles]
+    shapes = _field_shapes(home, tuple(tuple(map(tuple, ring)) for ring in obstacles))  # type: ignore[arg-type]
+    parts = shapes.parts
     options = [
-        _candidates(poly, line, min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line)))) for poly in parts
+        _candidates(poly, line, min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line))), shapes.cover((i,)))
+        for i, poly in enumerate(parts)
     ]
     zones = _coarsened(options, fixed, store)
     for i, zone in enumerate(zones):
@@ -216,14 +262,16 @@ def fit_fence(
     merges: dict[tuple[tuple[int, ...], tuple[int, ...]], _Zone | None] = {}
     while _over(_total(zones, fixed), store) and len(zones) > 1:
         best: tuple[int, int, int, _Zone] | None = None
-        centres = np.array([[z.shape.centroid.x, z.shape.centroid.y] for z in zones])
+        centres = np.array([z.centre() for z in zones])
+        nearest = np.argsort(
+            np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1)), axis=1
+        )
         for a in range(len(zones)):
-            near = np.argsort(np.hypot(*(centres - centres[a]).T))[1:6]
-            for b in near.tolist():
+            for b in nearest[a, 1:6].tolist():
                 key = (tuple(zones[a].members), tuple(zones[b].members))
                 if key not in merges:
                     need = min(FENCE_CLEARANCE_M, min(zones[a].gap_m, zones[b].gap_m))
-                    merges[key] = _merged(zones[a], zones[b], parts, line, need)
+                    merges[key] = _merged(zones[a], zones[b], shapes, line, need)
                 m = merges[key]
                 if m is None:
                     continue

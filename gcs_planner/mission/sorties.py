@@ -9,7 +9,7 @@ the budget by the excess and the split runs again.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from gcs_planner.errors import OptionError, PlanningError
 from gcs_planner.mission.build import build_mission, waypoint_hold_s
@@ -84,12 +84,12 @@ def plan_sortie_missions(
     if options.end == "loiter":
         raise OptionError("--end loiter: a sortie must come down for its battery change; use rtl or land")
     limits = limits or VehicleLimits(autopilot)
-    whole = build_mission(planned.route, options, autopilot)
-    whole_s = mission_time_s(whole, limits)
+    # the time needs the items only: the fence (a fit of every obstacle) waits until it is kept
+    whole_s = mission_time_s(build_mission(planned.route, replace(options, fence=False), autopilot), limits)
     budget = usable_s(endurance_s, reserve_pct)
     if whole_s <= budget:
         return SortieMissions(
-            (whole,),
+            (build_mission(planned.route, options, autopilot),),
             (planned.route,),
             (whole_s,),
             (planned.plan.length_m,),

@@ -22,7 +22,15 @@ from gcs_planner.errors import PlanningError
 from gcs_planner.field.scene import Scene
 from gcs_planner.path.clearance import Clearance
 from gcs_planner.path.free_space import FreeSpace
-from gcs_planner.path.visibility import Sight, VisibilityGraph, build_graph, search_path, searches, sight
+from gcs_planner.path.visibility import (
+    Sight,
+    VisibilityGraph,
+    build_graph,
+    search_path,
+    search_paths,
+    searches,
+    sight,
+)
 
 DENSE_MAX_POINTS = 600  # every pair exact up to this many points (~180 k pairs)
 NEAR_PAIRS = 16  # beyond: the exact legs of each point's nearest this many points
@@ -159,6 +167,27 @@ class ExactLegs:
         if not np.isfinite(length):
             raise PlanningError("no path between the two points (a planner bug: it was asked for one)")
         return np.vstack([a, self.graph.corners.xy[chain], b])
+
+    def polylines_from(self, a: np.ndarray, bs: np.ndarray) -> list[np.ndarray]:
+        """The legs a -> bs[k] as polylines, the obstructed ones found by one search from a."""
+        a = np.asarray(a, dtype=np.float64)
+        bs = np.asarray(bs, dtype=np.float64).reshape(-1, 2)
+        out = [np.vstack([a, b]) for b in bs]
+        if not len(bs):
+            return out
+        same = np.all(bs == a, axis=1)
+        clear = self.clear.segments_clear(np.repeat(a[None], len(bs), axis=0), bs, ends_free=True)
+        hard = np.flatnonzero(~same & ~clear)
+        if not len(hard):
+            return out
+        s, _ = self.sights(np.vstack([a[None], bs[hard]]))
+        arrivals = Sight(s.ptr[1:] - s.ptr[1], s.ci[s.ptr[1] :], s.w[s.ptr[1] :])
+        lengths, chains = search_paths(self.graph, s.of(0), arrivals)
+        if not np.all(np.isfinite(lengths)):
+            raise PlanningError("no path between the two points (a planner bug: it was asked for one)")
+        for k, chain in zip(hard.tolist(), chains, strict=True):
+            out[k] = np.vstack([a, self.graph.corners.xy[chain], bs[k]])
+        return out
 
     # -- matrices -------------------------------------------------------------------------------
     def matrix(self, pts: np.ndarray, all_pairs: bool | None = None) -> tuple[np.ndarray, ...]:

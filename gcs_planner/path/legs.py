@@ -106,6 +106,21 @@ class Legs:
             self._paths[(i, j)] = got
         return got.copy()
 
+    def prefetch(self, i: int, js: list[int]) -> None:
+        """Find the legs i -> js not yet found in one search from i (the visibility planner's legs
+        are otherwise searched one pair at a time), so that `path` looks them up."""
+        if self._via is not None or self._exact is None:
+            return
+        todo = [
+            j for j in js if j != i and not self.straight[i, j] and (min(i, j), max(i, j)) not in self._paths
+        ]
+        if not todo:
+            return
+        self.resolve(np.full(len(todo), i), np.array(todo, dtype=np.int64))
+        found = self._exact.polylines_from(self.points[i], self.points[todo])
+        for j, leg in zip(todo, found, strict=True):
+            self._paths[(i, j) if i < j else (j, i)] = leg if i < j else leg[::-1].copy()
+
     def unknown(self, ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
         """Mask of the pairs (ii[k], jj[k]) whose `dist` is only a lower bound."""
         if self.known is None:

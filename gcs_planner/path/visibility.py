@@ -318,6 +318,35 @@ def search_path(
     return float(out[0]), np.array(chain[::-1], dtype=np.int64)
 
 
+def search_paths(
+    vg: VisibilityGraph, seeds: tuple[np.ndarray, np.ndarray], arrivals: Sight
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """One source to every point of `arrivals`: (lengths, corner indices of each path in order),
+    one search instead of one per target (`search_path`); the lengths are Dijkstra's, equal to
+    `searches`' (a tie between equally short paths may be broken the other way)."""
+    v = vg.n_corners
+    m = len(arrivals.ptr) - 1
+    sc, sw = seeds
+    one = Sight(np.array([0, len(sc)], dtype=np.int64), np.asarray(sc, np.int64), np.asarray(sw, float))
+    rev_ptr, rev_pt, rev_w = _reverse(arrivals, v)
+    out = np.full(m, np.inf)
+    pred = np.full(max(v, 1), -1, dtype=np.int64)
+    argc = np.full(m, -1, dtype=np.int64)
+    if m and v:
+        _sssp_targets(
+            vg.indptr, vg.indices, vg.weights, one.ptr, one.ci, one.w, np.array([0, m], dtype=np.int64),
+            np.arange(m, dtype=np.int64), rev_ptr, rev_pt, rev_w, np.int64(m), np.int64(0), np.int64(1),
+            out, pred, argc,
+        )  # fmt: skip
+    chains = []
+    for k in range(m):
+        chain = [int(argc[k])] if np.isfinite(out[k]) else []
+        while chain and pred[chain[-1]] >= 0:
+            chain.append(int(pred[chain[-1]]))
+        chains.append(np.array(chain[::-1], dtype=np.int64))
+    return out, chains
+
+
 def _reverse(s: Sight, v: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The sight lists turned round: per corner, the points that see it and their distances."""
     owner = np.repeat(np.arange(len(s.ptr) - 1, dtype=np.int64), np.diff(s.ptr))

@@ -28,6 +28,10 @@ from gcs_planner.plan.sorties import improve, sortie_cost, split_tour, too_long
 from gcs_planner.route import RouteOptions, solve_route
 
 NEIGHBOURS = 8  # checkpoints a relocation or swap may move next to
+# generations without a better order before a sortie's re-ordering stops (unless the options set
+# one): a sortie of a few dozen checkpoints, started from a good order, settles within a few; on the
+# estate 60, 150, 300 and the default (500) give the same sorties, 2.7 s -> 1.6 s
+REORDER_STALL = 60
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,12 +137,19 @@ def _near(legs: Legs, tour: list[int]) -> dict[int, list[int]]:
 
 
 def _reorderer(times: SortieTimes, options: RouteOptions, finish: int):
-    """Re-optimise one sortie's order with the Route Planner on the (symmetrised) time matrix;
-    the exact, asymmetric time decides the direction."""
+    """Re-optimise one sortie's order with the Route Planner on its leg lengths; the exact,
+    asymmetric time decides the direction (and `improve` whether the order is kept). Lengths and not
+    the time matrix: a stop-to-stop leg flies length / speed plus a constant every order pays once
+    per leg, so the two rank orders alike but for corners and legs too short to reach the speed --
+    and the time matrix prices every pair of the sortie (its polylines and the model), where the
+    route needs only its own legs."""
+
+    options = replace(options, stall_generations=options.stall_generations or REORDER_STALL)
 
     def reorder(seq: list[int], end: int) -> list[int]:
         nodes = [0, *seq] + ([end] if end != 0 else [])
-        m = times.matrix(nodes)
+        idx = np.array(nodes, dtype=np.int64)
+        m = times.legs.dist[np.ix_(idx, idx)]
         route = solve_route(0.5 * (m + m.T), 0, len(nodes) - 1 if end != 0 else 0, options)
         order = [nodes[i] for i in route.order[1:-1]]
         cands = [order] if end != 0 else [order, order[::-1]]

@@ -48,6 +48,8 @@ class SortieTimes:
         self.legs, self.finish, self.first, self.rule = legs, finish, first, rule
         self._memo: dict[tuple[int, int], float] = {}
         self._base: dict[int, float] = {}
+        self._stops: dict[int, float] = {}
+        legs.prefetch(0, list(range(first, len(legs.points))))  # every sortie flies out and back
 
     def __call__(self, a: int, b: int) -> float:
         key = (a, b)
@@ -82,10 +84,21 @@ class SortieTimes:
         return estimate(profile, r.limits).total_s
 
     def _alone(self, c: int) -> float:
-        """Takeoff, out to c, stop there, land at c: what every later term extends."""
+        """Takeoff, out to c along its leg, stop there, land at c: t(0, c)."""
         got = self._base.get(c)
         if got is None:
             got = self._base[c] = self._time(self._out_wps(c), "land", self.legs.points[c])
+        return got
+
+    def _stop_at(self, c: int) -> float:
+        """Takeoff, straight to c, stop, land at c: what a leg from c extends. After a full stop the
+        model flies the next leg alike whatever came before, so the way out need not be the real
+        one (its polyline is not needed for every leg from c)."""
+        got = self._stops.get(c)
+        if got is None:
+            got = self._stops[c] = self._time(
+                [self._wp(self.legs.points[c], True)], "land", self.legs.points[c]
+            )
         return got
 
     def _out_wps(self, c: int) -> list[Waypoint]:
@@ -99,11 +112,11 @@ class SortieTimes:
             return self._alone(b)
         if a < self.first and b < self.first:
             raise ValueError(f"no sortie leg between home nodes {a} and {b}")
-        head = self._out_wps(a)
+        head = [self._wp(self.legs.points[a], True)]
         path = self.legs.path(a, b)
         if b >= self.first:
             wps = head + [self._wp(p, False) for p in path[1:-1]] + [self._wp(path[-1], True)]
-            return self._time(wps, "land", path[-1]) - self._alone(a)
+            return self._time(wps, "land", path[-1]) - self._stop_at(a)
         end: SortieEnd = "land" if (b != 0 or self.rule.end == "land") else "rtl"
         corners = [self._wp(p, False) for p in path[1:-1]]
         if end == "land":  # the mission flies to the finish and lands there
@@ -111,4 +124,4 @@ class SortieTimes:
         total = self._time(head + corners, end, path[-1])
         if not math.isfinite(total):
             raise ValueError("a sortie must end with RTL or a landing")
-        return total - self._alone(a)
+        return total - self._stop_at(a)

@@ -89,40 +89,106 @@ def improve(
     to one of its `near` neighbours in another sortie), swap two checkpoints of different sorties,
     and `reorder` each sortie a move touched. Every sortie stays within `budget`; a sortie emptied
     by relocations is dropped. The last sortie keeps the finish."""
-    work = [list(s) for s in sorties]
-
-    def end_of(k: int) -> int:
-        return finish if k == len(work) - 1 else home
-
-    def cost(k: int, seq: Sequence[int] | None = None) -> float:
-        return sortie_cost(work[k] if seq is None else seq, t, home, end_of(k))
-
-    costs = [cost(k) for k in range(len(work))]
+    st = _Sorties([list(s) for s in sorties], t, budget, home, finish)
     for _ in range(max_rounds):
         touched: set[int] = set()
-        where = {c: k for k, s in enumerate(work) for c in s}
+        where = {c: k for k, s in enumerate(st.work) for c in s}
         for c in list(where):
-            a = where[c]
-            if _relocate(c, a, work, costs, where, near, cost, budget, touched):
-                continue
-            _swap(c, a, work, costs, where, near, cost, budget, touched)
+            if not st.relocate(c, where, near, touched):
+                st.swap(c, where, near, touched)
         if reorder is not None:
             for k in sorted(touched):
-                if k < len(work) and len(work[k]) > 2:
-                    seq = reorder(work[k], end_of(k))
-                    new = cost(k, seq)
-                    if new < costs[k] - EPS:
-                        work[k], costs[k] = list(seq), new
-        empty = [k for k, s in enumerate(work) if not s]
-        if empty:
-            keep_last_finish = bool(work[-1]) or finish == home
-            work = [s for s in work if s]
+                if k < len(st.work) and len(st.work[k]) > 2:
+                    seq = reorder(st.work[k], st.end_of(k))
+                    new = st.cost(k, seq)
+                    if new < st.costs[k] - EPS:
+                        st.work[k], st.costs[k] = list(seq), new
+        if any(not s for s in st.work):
+            keep_last_finish = bool(st.work[-1]) or finish == home
+            work = [s for s in st.work if s]
             if not keep_last_finish:  # the last sortie emptied: the new last must reach the finish
                 work = _refit_finish(work, t, budget, home, finish)
-            costs = [cost(k) for k in range(len(work))]
+            st = _Sorties(work, t, budget, home, finish)
         if not touched:
             break
-    return work
+    return st.work
+
+
+class _Sorties:
+    """The sorties being improved and their times; a move is priced by the legs it changes (a
+    sortie's time is a sum over its legs), and a sortie it touches is summed again whole."""
+
+    def __init__(self, work: list[list[int]], t: Time, budget: float, home: int, finish: int):
+        self.work, self.t, self.budget, self.home, self.finish = work, t, budget, home, finish
+        self.costs = [self.cost(k) for k in range(len(work))]
+
+    def end_of(self, k: int) -> int:
+        return self.finish if k == len(self.work) - 1 else self.home
+
+    def cost(self, k: int, seq: Sequence[int] | None = None) -> float:
+        return sortie_cost(self.work[k] if seq is None else seq, self.t, self.home, self.end_of(k))
+
+    def gap(self, k: int, i: int) -> tuple[int, int]:
+        """The nodes either side of the gap before position i of sortie k (home or its end outside)."""
+        seq = self.work[k]
+        return (seq[i - 1] if i > 0 else self.home), (seq[i] if i < len(seq) else self.end_of(k))
+
+    def relocate(
+        self, c: int, where: dict[int, int], near: Mapping[int, Sequence[int]], touched: set[int]
+    ) -> bool:
+        work, costs, t = self.work, self.costs, self.t
+        a = where[c]
+        i = work[a].index(c)
+        if len(work[a]) == 1:
+            saved = costs[a]  # the sortie goes
+        else:
+            p, q = self.gap(a, i)[0], self.gap(a, i + 1)[1]
+            saved = t(p, c) + t(c, q) - t(p, q)
+        best: tuple[float, int, int] | None = None
+        for nb in near.get(c, ()):
+            b = where.get(nb)
+            if b is None or b == a:
+                continue
+            j = work[b].index(nb)
+            for pos in (j, j + 1):
+                u, v = self.gap(b, pos)
+                new_b = costs[b] + t(u, c) + t(c, v) - t(u, v)
+                gain = saved - (new_b - costs[b])
+                if new_b <= self.budget + EPS and gain > EPS and (best is None or gain > best[0]):
+                    best = (gain, b, pos)
+        if best is None:
+            return False
+        _, b, pos = best
+        work[a] = work[a][:i] + work[a][i + 1 :]
+        work[b] = [*work[b][:pos], c, *work[b][pos:]]
+        costs[a], costs[b] = self.cost(a), self.cost(b)
+        where[c] = b
+        touched.update((a, b))
+        return True
+
+    def swap(
+        self, c: int, where: dict[int, int], near: Mapping[int, Sequence[int]], touched: set[int]
+    ) -> bool:
+        work, costs, t = self.work, self.costs, self.t
+        a = where[c]
+        i = work[a].index(c)
+        pa, qa = self.gap(a, i)[0], self.gap(a, i + 1)[1]
+        for nb in near.get(c, ()):
+            b = where.get(nb)
+            if b is None or b == a:
+                continue
+            j = work[b].index(nb)
+            pb, qb = self.gap(b, j)[0], self.gap(b, j + 1)[1]
+            new_a = costs[a] - t(pa, c) - t(c, qa) + t(pa, nb) + t(nb, qa)
+            new_b = costs[b] - t(pb, nb) - t(nb, qb) + t(pb, c) + t(c, qb)
+            fits = new_a <= self.budget + EPS and new_b <= self.budget + EPS
+            if fits and new_a + new_b < costs[a] + costs[b] - EPS:
+                work[a][i], work[b][j] = nb, c
+                costs[a], costs[b] = self.cost(a), self.cost(b)
+                where[c], where[nb] = b, a
+                touched.update((a, b))
+                return True
+        return False
 
 
 def _refit_finish(work: list[list[int]], t: Time, budget: float, home: int, finish: int) -> list[list[int]]:
@@ -133,48 +199,3 @@ def _refit_finish(work: list[list[int]], t: Time, budget: float, home: int, fini
         if sortie_cost(work[k], t, home, finish) <= budget + EPS:
             return [*work[:k], *work[k + 1 :], work[k]]
     return split_tour([c for s in work for c in s], t, budget, home, finish)
-
-
-def _relocate(c, a, work, costs, where, near, cost, budget, touched) -> bool:
-    seq_a = work[a]
-    i = seq_a.index(c)
-    rest = seq_a[:i] + seq_a[i + 1 :]
-    saved = costs[a] - cost(a, rest)
-    best: tuple[float, int, list[int]] | None = None
-    for nb in near.get(c, ()):
-        b = where.get(nb)
-        if b is None or b == a:
-            continue
-        j = work[b].index(nb)
-        for pos in (j, j + 1):
-            seq_b = [*work[b][:pos], c, *work[b][pos:]]
-            new_b = cost(b, seq_b)
-            gain = saved - (new_b - costs[b])
-            if new_b <= budget + EPS and gain > EPS and (best is None or gain > best[0]):
-                best = (gain, b, seq_b)
-    if best is None:
-        return False
-    _, b, seq_b = best
-    work[a], work[b] = rest, seq_b
-    costs[a], costs[b] = cost(a), cost(b)
-    where[c] = b
-    touched.update((a, b))
-    return True
-
-
-def _swap(c, a, work, costs, where, near, cost, budget, touched) -> bool:
-    for nb in near.get(c, ()):
-        b = where.get(nb)
-        if b is None or b == a:
-            continue
-        i, j = work[a].index(c), work[b].index(nb)
-        seq_a = [*work[a][:i], nb, *work[a][i + 1 :]]
-        seq_b = [*work[b][:j], c, *work[b][j + 1 :]]
-        new_a, new_b = cost(a, seq_a), cost(b, seq_b)
-        if new_a <= budget + EPS and new_b <= budget + EPS and new_a + new_b < costs[a] + costs[b] - EPS:
-            work[a], work[b] = seq_a, seq_b
-            costs[a], costs[b] = new_a, new_b
-            where[c], where[nb] = b, a
-            touched.update((a, b))
-            return True
-    return False

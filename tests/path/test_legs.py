@@ -374,6 +374,32 @@ def test_random_round_fields_match_the_reference(scene) -> None:
     np.testing.assert_allclose(near.dist, legs.dist, rtol=1e-12, atol=1e-9)
 
 
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(round_fields(), st.integers(0, 11))
+def test_prefetched_legs_from_one_point_are_the_searched_ones(scene, src) -> None:
+    """`prefetch` finds every leg from one point in one search: each is clear, as long as the
+    written-out graph's shortest path (within the corners' push) and as the leg found pair by pair."""
+    src = src % len(scene.points)
+    ref = explicit_graph_reference(scene, scene.points)
+    try:
+        one_by_one = compute_legs(scene, None, scene.points, all_pairs=False)
+        batch = compute_legs(scene, None, scene.points, all_pairs=False)
+    except PlanningError:
+        return
+    others = [j for j in range(len(scene.points)) if j != src]
+    batch.prefetch(src, others)
+    clear = Clearance.from_scene(scene)
+    for j in others:
+        got = batch.path(src, j)
+        np.testing.assert_array_equal(got[0], scene.points[src])
+        np.testing.assert_array_equal(got[-1], scene.points[j])
+        assert clear.polyline_clear(got), j
+        assert polyline_length(got) == pytest.approx(polyline_length(one_by_one.path(src, j)), abs=1e-9)
+        assert polyline_length(got) == pytest.approx(batch.dist[src, j], abs=1e-9)
+        assert_near_reference(np.array([polyline_length(got)]), np.array([ref[src, j]]))
+        np.testing.assert_array_equal(batch.path(j, src), got[::-1])
+
+
 def test_exact_legs_reuse_across_moved_points() -> None:
     """A re-plan that moves some points reuses the first matrix and the rows of points seen before;
     the result is the one a fresh ExactLegs computes."""

@@ -31,6 +31,9 @@ class FakeLegs:
     def path(self, i: int, j: int) -> np.ndarray:
         return self._paths[(i, j)].copy() if i < j else self._paths[(j, i)][::-1].copy()
 
+    def prefetch(self, i: int, js: list[int]) -> None:
+        """Every path is made up front."""
+
 
 def whole_profile(legs: FakeLegs, nodes: list[int], rule: StopRule, finish: int) -> FlightProfile:
     """The sortie as one mission: takeoff at home, corners hold 0, checkpoints hold, then RTL from

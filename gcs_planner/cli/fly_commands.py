@@ -342,7 +342,7 @@ def _fly_fleet(
 
     from gcs_planner.cli.args import fleet_from_args
     from gcs_planner.cli.plan_commands import _echo_fleet
-    from gcs_planner.mission.files import write_atomic
+    from gcs_planner.mission.files import write_set
     from gcs_planner.mission.sorties import usable_s
     from gcs_planner.vehicle import fleet_upload
 
@@ -375,18 +375,12 @@ def _fly_fleet(
     elif sitl is not None:
         results = fleet_upload.run_real_sitl_fleet(jobs, sitl, takeoffs, job.live, speedup)
     else:
-        results = fleet_upload.run_connected_fleet(jobs, takeoffs, job.live)
-    done = fleet_upload.fleet_record(jobs, results, dialect)
-    reached = [n for d in done for n in d.reached]
-    every = sorted(reached) == sorted({n for d in done for n in (*d.reached, *d.missed)})
-    fleet = {
-        "vehicles": [dataclasses.asdict(d) for d in done],
-        "deconfliction": fm.deconfliction.as_dict(),
-        "checkpoints_reached": len(reached),
-        "every_checkpoint_once": every and len(set(reached)) == len(reached),
-    }
-    write_atomic(job.out_dir / "fleet.json", json.dumps(fleet, indent=2) + "\n")
-    _fleet_map(job, planned, fm, results)
+        results = asyncio.run(fleet_upload.run_fleet(jobs, takeoffs, job.live))
+    done, fleet = fleet_upload.fleet_summary(jobs, results, dialect, fm.deconfliction)
+    write_set(
+        job.out_dir,
+        {"fleet.json": json.dumps(fleet, indent=2) + "\n", "map.html": _fleet_map(job, planned, fm, results)},
+    )
     for d in done:
         typer.echo(
             f"vehicle {d.vehicle}: {d.state}"
@@ -400,23 +394,20 @@ def _fly_fleet(
         raise typer.Exit(code)
 
 
-def _fleet_map(job: Any, planned: Any, fm: Any, results: list[list[Any]]) -> None:
-    """DIR/map.html: the whole fleet's plan and flights on one page."""
-    from gcs_planner.mission.files import write_atomic
+def _fleet_map(job: Any, planned: Any, fm: Any, results: list[list[Any]]) -> str:
+    """map.html of the record: the whole fleet's plan and flights on one page."""
     from gcs_planner.report.map_html import render_map_html
     from gcs_planner.report.map_layers import fleet_flight_map
 
-    many = any(len(rs) > 1 for rs in fm.routes)
-    routes, labels, flights = [], [], []
-    for v, (rs, done) in enumerate(zip(fm.routes, results, strict=True), 1):
+    routes, flights = [], []
+    for rs, done in zip(fm.routes, results, strict=True):
         for s, route in enumerate(rs, 1):
             routes.append(route)
-            labels.append(f"vehicle {v} sortie {s}" if many else f"vehicle {v}")
             r = done[s - 1] if s <= len(done) else None
             flights.append(None if r is None or r.report is None else (r.track or [], r.report))
     title = f"{job.source.stem}: fleet of {len(fm.routes)}"
-    page = fleet_flight_map(planned, routes, labels, fm.missions[0][0], title, flights)
-    write_atomic(job.out_dir / "map.html", render_map_html(page))
+    page = fleet_flight_map(planned, routes, fm.route_labels(), fm.missions[0][0], title, flights)
+    return render_map_html(page)
 
 
 def _confirm(question: str) -> bool:

@@ -152,10 +152,7 @@ def _write_fleet(field: Path, output: Path, planned: Any, whole: Any, fm: Any) -
     from gcs_planner.report.plots import route_png
     from gcs_planner.report.summary_json import fleet_entry, flight_time_entry, plan_summary
 
-    flat = [(v, s, r) for v, rs in enumerate(fm.routes, 1) for s, r in enumerate(rs, 1)]
-    many = any(len(rs) > 1 for rs in fm.routes)
-    tags = [{"vehicle": v, "sortie": s} if many else {"vehicle": v} for v, s, _ in flat]
-    labels = [f"vehicle {v} sortie {s}" if many else f"vehicle {v}" for v, s, _ in flat]
+    tags, labels = fm.route_tags(), fm.route_labels()
     summary = plan_summary(
         planned.plan,
         planned.safety,
@@ -165,7 +162,7 @@ def _write_fleet(field: Path, output: Path, planned: Any, whole: Any, fm: Any) -
     )
     summary["flight_time"] = flight_time_entry(whole)
     summary.update(fleet_entry(fm))
-    routes = [r for _, _, r in flat]
+    routes = [r for rs in fm.routes for r in rs]
     outputs: dict[str, str | bytes] = {
         "route.geojson": write_sorties_geojson(routes, choice=planned.choice, tags=tags),
         "summary.json": json.dumps(summary, indent=2, allow_nan=False) + "\n",

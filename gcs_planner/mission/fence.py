@@ -248,7 +248,7 @@ def fit_fence(
     line = LineString(path_xy) if len(path_xy) > 1 else Point(path_xy[0])
     head: list[FenceZone] = [FencePolygon(True, tuple(boundary))] if boundary is not None else []
     fixed = fence_cost(head) if head else (0, 5)
-    shapes = _field_shapes(home, tuple(tuple(map(tuple, ring)) for ring in obstacles))  # type: ignore[arg-type]
+    shapes = _field_shapes(home, tuple(tuple(map(tuple, ring)) for ring in obstacles))
     parts = shapes.parts
     options = [
         _candidates(poly, line, min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line))), shapes.cover((i,)))

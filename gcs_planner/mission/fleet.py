@@ -41,6 +41,20 @@ class FleetMissions:
             for off, ts in zip(self.deconfliction.takeoff_at_s, self.times_s, strict=True)
         )
 
+    def route_tags(self) -> list[dict[str, int]]:
+        """Per route in flying order (vehicle by vehicle): its vehicle and, when any vehicle flies
+        sorties, its sortie."""
+        many = any(len(rs) > 1 for rs in self.routes)
+        return [
+            {"vehicle": v, "sortie": s} if many else {"vehicle": v}
+            for v, rs in enumerate(self.routes, 1)
+            for s in range(1, len(rs) + 1)
+        ]
+
+    def route_labels(self) -> list[str]:
+        """'vehicle 2' or 'vehicle 2 sortie 3' per route, as `route_tags` orders them."""
+        return [" ".join(f"{k} {v}" for k, v in tag.items()) for tag in self.route_tags()]
+
     def file_names(self, stem: str = "mission", suffix: str = ".plan") -> list[str]:
         """mission-v<k>.plan per vehicle, or mission-v<k>-<s>.plan when any vehicle flies sorties."""
         many = any(len(m) > 1 for m in self.missions)

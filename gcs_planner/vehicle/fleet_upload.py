@@ -12,7 +12,7 @@ import asyncio
 import contextlib
 import math
 import threading
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -262,6 +262,22 @@ def fleet_record(
     return out
 
 
+def fleet_summary(
+    jobs: list[UploadJob], results: list[list[UploadResult]], autopilot: str, deconfliction: Any
+) -> tuple[list[FleetVehicle], dict[str, Any]]:
+    """fleet.json: each vehicle's record, the deconfliction flown, and whether the fleet reached
+    every checkpoint it was given exactly once."""
+    done = fleet_record(jobs, results, autopilot)
+    reached = [n for d in done for n in d.reached]
+    given = {n for d in done for n in (*d.reached, *d.missed)}
+    return done, {
+        "vehicles": [asdict(d) for d in done],
+        "deconfliction": deconfliction.as_dict(),
+        "checkpoints_reached": len(reached),
+        "every_checkpoint_once": sorted(reached) == sorted(given) and len(set(reached)) == len(reached),
+    }
+
+
 def run_sitl_fleet(
     jobs: list[UploadJob], autopilot: str, takeoff_at_s: list[float], live: bool
 ) -> list[list[UploadResult]]:
@@ -293,10 +309,3 @@ def run_real_sitl_fleet(
     finally:
         for job, sitl in started:
             stop_real(job, sitl)
-
-
-def run_connected_fleet(
-    jobs: list[UploadJob], takeoff_at_s: list[float], live: bool
-) -> list[list[UploadResult]]:
-    """The vehicles at the jobs' own URLs (`--connect` once per vehicle)."""
-    return asyncio.run(run_fleet(jobs, takeoff_at_s, live))

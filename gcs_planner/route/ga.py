@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -333,7 +334,6 @@ def _run_ga(
     paper: bool,
     seed_tour: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int, str]:
-    t0 = time.perf_counter()
     n = dist.shape[0]
     work_d, eps = _working_matrix(dist, start, finish)
     use_ls = options.local_search and not paper
@@ -363,6 +363,9 @@ def _run_ga(
     reals = np.array([options.crossover_rate, eps, NN_NOISE], dtype=np.float64)
     state = np.zeros(5, dtype=np.int64)
     order = np.arange(options.population, dtype=np.int64)
+    args = (pop, pos, lens, exact, work_d, neigh, ints, reals, state, order)
+    _compiled(_ga, args)
+    t0 = time.perf_counter()
     chunk = 0
     while True:
         if state[3] and state[1] >= stall_limit:
@@ -376,7 +379,7 @@ def _run_ga(
             break
         ints[10] = min(chunk, max_gens - state[0])
         c0 = time.perf_counter()
-        _ga(pop, pos, lens, exact, work_d, neigh, ints, reals, state, order)
+        _ga(*args)
         spent = time.perf_counter() - c0
         left = options.time_limit_s - (time.perf_counter() - t0)
         budget = max(min(CHUNK_SECONDS, left), 1e-3)
@@ -388,6 +391,14 @@ def _run_ga(
     if not state[3]:  # the cap struck while the first population was being built: its best so far
         return _best_initialised(pop, lens, int(state[4]), work_d, seed_tour), 0, stopped_by
     return pop[int(state[2])].copy(), int(state[0]), stopped_by
+
+
+def _compiled(kernel, args: tuple) -> None:
+    """Compile `kernel` for these arguments (or load it from numba's cache) before the clock
+    starts: on a cold cache that takes seconds, which must not count against the time cap (it cut
+    the first route after an install short: 300 points, 13 629 m after 0 generations instead of
+    13 044 m)."""
+    kernel.compile(tuple(numba.typeof(a) for a in args))
 
 
 def _best_initialised(

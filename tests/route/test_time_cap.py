@@ -39,3 +39,25 @@ def test_a_seeded_tour_is_kept_when_the_cap_strikes_first() -> None:
     assert capped.generations == 0 and capped.length > good.length  # what the cap alone gives
     route = solve_route(dist, 0, 0, RouteOptions(population=10_000, time_limit_s=0.1), initial=good.order)
     assert route.generations == 0 and route.length <= good.length + 1e-6
+
+
+def test_compiling_the_kernel_does_not_count_against_the_cap(monkeypatch) -> None:
+    """On a cold numba cache the GA kernel takes seconds to compile; that must not eat the cap (it
+    did: the first route after an install stopped after 0 generations, 4.5 % longer on 300 points).
+    The compile step is made slower than the whole cap here: the search still runs to its stall."""
+    from gcs_planner.route import ga
+
+    rng = np.random.default_rng(5)
+    pts = rng.random((40, 2)) * 1000
+    dist = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1))
+    warm = solve_route(dist, 0, 0, RouteOptions(time_limit_s=30.0))
+    real = ga._compiled
+
+    def slow(kernel, args) -> None:
+        time.sleep(2.0)
+        real(kernel, args)
+
+    monkeypatch.setattr(ga, "_compiled", slow)
+    route = solve_route(dist, 0, 0, RouteOptions(time_limit_s=1.5, exact_max_middle=0))
+    assert route.stopped_by == "stall", route.stopped_by
+    assert route.length == warm.length and list(route.order) == list(warm.order)

@@ -110,6 +110,8 @@ class ExactLegs:
     def _searched(
         self, pts: np.ndarray, ii: np.ndarray, jj: np.ndarray, reach: np.ndarray | None
     ) -> np.ndarray:
+        if len(np.unique(ii)) > len(np.unique(jj)):  # legs are symmetric: search from the fewer ends
+            return self._searched(pts, jj, ii, reach)
         need, inv = np.unique(np.concatenate([ii, jj]), return_inverse=True)
         si, ti = inv[: len(ii)], inv[len(ii) :]
         order = np.argsort(si, kind="stable")
@@ -145,12 +147,14 @@ class ExactLegs:
         if todo:
             t = np.array(todo, dtype=np.int64)
             reach = LEG_REACH * np.hypot(*(a[t] - b[t]).T) + LEG_REACH_MIN_M
-            got_l, got_s = self.pair_lengths(
-                np.vstack([a[t], b[t]]),
-                np.arange(len(t)),
-                len(t) + np.arange(len(t)),
-                np.concatenate([reach, reach]),
-            )
+            # one entry per distinct point (the Coverage Planner asks for a leg from the same route
+            # neighbour to many free points: one search from it, not one per pair), with the
+            # farthest reach any of its legs asks for
+            ends, inv = np.unique(np.vstack([a[t], b[t]]), axis=0, return_inverse=True)
+            inv = inv.reshape(-1)
+            far = np.zeros(len(ends))
+            np.maximum.at(far, inv, np.concatenate([reach, reach]))
+            got_l, got_s = self.pair_lengths(ends, inv[: len(t)], inv[len(t) :], far)
             length[t], st[t] = got_l, got_s
             for k, x, y in zip(todo, got_l.tolist(), got_s.tolist(), strict=True):
                 self._pairs[keys[k]] = (x, y)

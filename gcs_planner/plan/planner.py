@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import threading
 import time
 from dataclasses import dataclass, field, replace
 from typing import Literal
@@ -158,8 +159,9 @@ def plan_route(
     metric = cache.metric(scene, grid, options.path_planner)
 
     base, finish, first = node_points(scene, scene.points)
-    sl_route = cache.route(euclidean(base), finish, ropts)
-    sl_order = route_checkpoints(sl_route, first)
+    # the straight-line tour (the paper's first step, and a figure of the summary) is searched beside
+    # the legs and the obstacle-aware route: the GA runs without the GIL, and it is needed last
+    straight = _Beside(cache.route, euclidean(base), finish, ropts)
 
     cands = relocation_candidates(scene, metric, radius)
     visit = nearest_visits(scene, cands)
@@ -183,6 +185,8 @@ def plan_route(
     # above it on large obstacle-aware matrices (the estate field), so it is then run again with that
     # order in its population; the tool never flies a longer route than the paper's method would.
     # (Sweep candidates skip it: only their objectives count; the pick is planned again with it.)
+    sl_route = straight.result()
+    sl_order = route_checkpoints(sl_route, first)
     node_order = np.asarray(route.order)
     paper_nodes = None
     if options.paper_mode:
@@ -224,6 +228,28 @@ def plan_route(
         planning_time_s=time.perf_counter() - t0,
         seed=options.seed,
     )
+
+
+class _Beside:
+    """fn(*args) on a daemon thread (an interrupted command exits without waiting for it)."""
+
+    def __init__(self, fn, *args):
+        self._out: list = []
+        self._thread = threading.Thread(target=self._run, args=(fn, args), daemon=True)
+        self._thread.start()
+
+    def _run(self, fn, args) -> None:
+        try:
+            self._out.append((True, fn(*args)))
+        except BaseException as exc:  # handed to the caller's thread
+            self._out.append((False, exc))
+
+    def result(self):
+        self._thread.join()
+        ok, value = self._out[0]
+        if not ok:
+            raise value
+        return value
 
 
 def _route(

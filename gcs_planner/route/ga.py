@@ -78,7 +78,7 @@ def _restart(pop, pos, lens, exact, dist, neigh, best, lo, hi, kicks, touched, q
         exact[m] = True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ga(pop, pos, lens, exact, dist, neigh, ints, reals, state, order):
     """The one compiled entry point (fewer entries, shorter cold start).
 

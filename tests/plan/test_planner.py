@@ -21,7 +21,7 @@ from gcs_planner.field.geojson import load_field, parse_field
 from gcs_planner.field.grid import build_grid
 from gcs_planner.field.scene import build_scene
 from gcs_planner.plan.georoute import to_georoute
-from gcs_planner.plan.planner import PlanOptions, plan_route
+from gcs_planner.plan.planner import PlanOptions, euclidean, plan_route
 from gcs_planner.plan.safety import check_route
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
@@ -159,3 +159,25 @@ def test_plan_cli_writes_outputs(tmp_path: Path) -> None:
     assert orders == list(range(50))
     assert (out / "route.png").stat().st_size > 1000
     assert json.loads((out / "mission.plan").read_text())["fileType"] == "Plan"
+
+
+def test_the_straight_line_tour_searched_beside_the_legs_is_the_one_searched_alone() -> None:
+    """plan_route searches the straight-line tour on a thread beside the legs and the obstacle-aware
+    route (two GA runs at once, each with its own random stream): the figures are those of each
+    search run alone, and a second plan is the same plan."""
+    from dataclasses import replace as dc_replace
+
+    from gcs_planner.field.nodes import node_points
+    from gcs_planner.route import solve_route
+
+    fld = load_field(MISSIONS / "scenario2.geojson")
+    scene = build_scene(fld)
+    options = PlanOptions(path_planner="visibility")
+    plan = plan_route(scene, None, options)
+    base, finish, _first = node_points(scene, scene.points)
+    ropts = dc_replace(options.route, seed=options.seed, time_limit_s=options.time_limit_s)
+    alone = solve_route(euclidean(base), 0, finish, ropts)
+    assert plan.straight_line_tour_m == alone.length
+    again = plan_route(scene, None, options)
+    assert again.length_m == plan.length_m and list(again.order) == list(plan.order)
+    assert again.straight_line_tour_m == plan.straight_line_tour_m

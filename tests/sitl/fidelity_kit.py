@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from mavclient import FENCE, MISSION, RALLY, Client, Item
+from ports import LineReader
 
 from sitl import real
 
@@ -188,7 +189,7 @@ def sim_side(kind: str, *extra: str) -> Iterator[Side]:
                 proc.wait(5)
 
     try:
-        line = proc.stdout.readline() if proc.stdout else ""
+        line = LineReader(proc.stdout).line(60.0) if proc.stdout else ""  # never blocks for ever
         m = re.search(r"MAVSDK: (\w+)://([\d.]+):(\d+)", line)
         assert m is not None, f"no ready line from python -m sitl: {line!r}"
         scheme, host, port = m.groups()

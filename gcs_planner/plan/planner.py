@@ -13,8 +13,9 @@ import hashlib
 import itertools
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Generic, Literal, TypeVar
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from gcs_planner.path.legs import LegCache, Legs, compute_legs, pair_lengths
 from gcs_planner.route import Route, RouteOptions, refine_route, solve_route
 
 PathPlanner = Literal["grid", "visibility"]
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -230,21 +232,21 @@ def plan_route(
     )
 
 
-class _Beside:
+class _Beside(Generic[T]):
     """fn(*args) on a daemon thread (an interrupted command exits without waiting for it)."""
 
-    def __init__(self, fn, *args):
-        self._out: list = []
+    def __init__(self, fn: Callable[..., T], *args: object):
+        self._out: list[tuple[bool, Any]] = []
         self._thread = threading.Thread(target=self._run, args=(fn, args), daemon=True)
         self._thread.start()
 
-    def _run(self, fn, args) -> None:
+    def _run(self, fn: Callable[..., T], args: tuple[object, ...]) -> None:
         try:
             self._out.append((True, fn(*args)))
         except BaseException as exc:  # handed to the caller's thread
             self._out.append((False, exc))
 
-    def result(self):
+    def result(self) -> T:
         self._thread.join()
         ok, value = self._out[0]
         if not ok:

@@ -55,9 +55,9 @@ MODULES: dict[str, list[str]] = {
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
     "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
     "gcs_planner/mission/waypoints.py": [
+        M + "test_waypoints_reader.py",
         M + "test_formats.py",
         M + "test_export_readback.py",
-        M + "test_waypoints_reader.py",
     ],
     "gcs_planner/mission/kml.py": [M + "test_export_readback.py", M + "test_formats.py"],
     "gcs_planner/mission/route_geojson.py": [M + "test_export_readback.py", M + "test_formats.py"],
@@ -107,6 +107,7 @@ SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
 GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
 BUILD = "gcs_planner/mission/build.py"
+WAYPOINTS = "gcs_planner/mission/waypoints.py"
 SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
@@ -207,6 +208,13 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "<= 0 is == 0",
     (STORED, 'if w["mission_type"] == MISSION_TYPE_RALLY', "Eq_GtE"): "mission types are 0, 1, 2: "
     ">= 2 is == 2",
+    (WAYPOINTS, '"1" if index == 0 else "0"', "Eq_LtE"): "an index from enumerate is never negative: "
+    "<= 0 is == 0",
+    (WAYPOINTS, "current=1 if seq == 0 else 0", "Eq_LtE"): SEQ,
+    (WAYPOINTS, "            seq=0,", "NumberReplacer"): "the writer numbers the rows by their index "
+    "(enumerate): the PX4 home item's own seq is never written",
+    (WAYPOINTS, "home = MissionItem(seq=0,", "NumberReplacer"): "the items are renumbered by enumerate "
+    "right after: the home item's own seq is never read",
 }
 
 

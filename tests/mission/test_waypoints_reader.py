@@ -119,3 +119,47 @@ def test_a_file_without_the_header_names_its_first_line() -> None:
 
 def test_no_cruise_speed_without_a_speed_item() -> None:
     assert read_waypoints(text(home(), wp(1))).cruise_speed_m_s == 0.0
+
+
+def test_a_row_ending_in_a_tab_is_read_as_pymavlink_reads_it(tmp_path) -> None:
+    from pymavlink import mavwp
+
+    data = text(home(), wp(1) + "\t")  # 13 tab-separated fields, the last empty: 12 columns
+    path = tmp_path / "m.waypoints"
+    path.write_text(data)
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(path)) == 2
+    it = read_waypoints(data).items[1]
+    ref = loader.wp(1)
+    fields = ("seq", "frame", "command", "autocontinue")
+    assert [getattr(it, f) for f in fields] == [getattr(ref, f) for f in fields]
+    assert (it.x, it.y, it.z) == (2.81, 101.51, 20.0) == (ref.x, ref.y, ref.z)
+
+
+def test_an_empty_column_is_a_column_that_is_not_a_number() -> None:
+    cols = wp(1).split("\t")
+    cols[6] = ""  # still 12 tab-separated columns
+    with pytest.raises(MissionFileError, match=r"^\.waypoints line 3: a column is not a number$"):
+        read_waypoints(text(home(), "\t".join(cols)))
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_the_writer_marks_only_row_0_current_as_pymavlink_reads_it(tmp_path, autopilot: str) -> None:
+    from missionkit import sample_route
+    from pymavlink import mavwp
+
+    from gcs_planner.mission import MissionOptions, build_mission
+    from gcs_planner.mission.waypoints import write_waypoints
+
+    path = tmp_path / "m.waypoints"
+    path.write_text(write_waypoints(build_mission(sample_route(), MissionOptions(), autopilot)))  # type: ignore[arg-type]
+    loader = mavwp.MAVWPLoader()
+    n = loader.load(str(path))
+    assert n > 5 and [loader.wp(i).current for i in range(n)] == [1] + [0] * (n - 1)
+
+
+def test_the_cruise_speed_is_the_speed_items_not_another_commands_param2() -> None:
+    shots = wp(1, frame=2, command=2000, p2=3.0)  # IMAGE_START_CAPTURE: param2 is the interval (s)
+    assert read_waypoints(text(home(), shots)).cruise_speed_m_s == 0.0
+    speed = wp(2, frame=2, command=178, p2=7.0)
+    assert read_waypoints(text(home(), shots, speed)).cruise_speed_m_s == 7.0

@@ -53,15 +53,27 @@ MODULES: dict[str, list[str]] = {
         M + "test_formats.py",
     ],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
-    "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
+    "gcs_planner/mission/qgc_plan.py": [
+        M + "test_plan_reader.py",
+        M + "test_formats.py",
+        M + "test_mavsdk_import.py",
+    ],
     "gcs_planner/mission/waypoints.py": [
         M + "test_waypoints_reader.py",
         M + "test_formats.py",
         M + "test_export_readback.py",
     ],
     "gcs_planner/mission/kml.py": [M + "test_export_readback.py", M + "test_formats.py"],
-    "gcs_planner/mission/route_geojson.py": [M + "test_export_readback.py", M + "test_formats.py"],
-    "gcs_planner/mission/export.py": [M + "test_formats.py", M + "test_export_readback.py"],
+    "gcs_planner/mission/route_geojson.py": [
+        M + "test_route_geojson.py",
+        M + "test_export_readback.py",
+        M + "test_formats.py",
+    ],
+    "gcs_planner/mission/export.py": [
+        M + "test_export_paths.py",
+        M + "test_formats.py",
+        M + "test_export_readback.py",
+    ],
     "gcs_planner/field/geojson.py": [F + "test_error_prefix.py", "tests/cli/test_bad_input_cli.py"],
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are

@@ -223,6 +223,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (WAYPOINTS, '"1" if index == 0 else "0"', "Eq_LtE"): "an index from enumerate is never negative: "
     "<= 0 is == 0",
     (WAYPOINTS, "current=1 if seq == 0 else 0", "Eq_LtE"): SEQ,
+    (WAYPOINTS, 'if mission.dialect == "ardupilot"', "Eq_LtE"): ONLY_AP,
+    (WAYPOINTS, 'if dialect == "ardupilot" else rows[1:]', "Eq_LtE"): ONLY_AP,
     (WAYPOINTS, "            seq=0,", "NumberReplacer"): "the writer numbers the rows by their index "
     "(enumerate): the PX4 home item's own seq is never written",
     (WAYPOINTS, "home = MissionItem(seq=0,", "NumberReplacer"): "the items are renumbered by enumerate "

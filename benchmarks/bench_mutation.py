@@ -120,6 +120,7 @@ TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
 GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
 BUILD = "gcs_planner/mission/build.py"
 WAYPOINTS = "gcs_planner/mission/waypoints.py"
+QGC = "gcs_planner/mission/qgc_plan.py"
 SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
@@ -229,6 +230,14 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "(enumerate): the PX4 home item's own seq is never written",
     (WAYPOINTS, "home = MissionItem(seq=0,", "NumberReplacer"): "the items are renumbered by enumerate "
     "right after: the home item's own seq is never read",
+    (QGC, 'if mission.dialect == "ardupilot" and', "Eq_LtE"): ONLY_AP,
+    (QGC, 'if dialect == "ardupilot":', "Eq_LtE"): ONLY_AP,
+    (QGC, "abs(number) < 2**53", ""): "the bound only picks the text of a whole number (20 or 20.0): at "
+    "and beyond 2**52 both read back as the same double in every JSON reader (json, Qt, jsoncpp), and no "
+    "shortest float32 text is exactly 2**53 (it has at most 9 significant digits)",
+    (QGC, "except ValueError as exc:", "ExceptionReplacer"): "json.loads of a str, with parse_int turning "
+    "long digit strings into floats, raises only JSONDecodeError (caught above) or RecursionError: no other "
+    "ValueError reaches this handler",
 }
 
 

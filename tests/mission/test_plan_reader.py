@@ -416,3 +416,11 @@ def test_a_px4_mission_may_start_with_any_item_or_none() -> None:
         assert read_plan(write_plan(Mission(items, "px4", 2.8, 101.5, 12.0, 5.0))).items == tuple(
             MissionItem(0, 3, 22, current=1, z=20, x=2.81, y=101.51) for _ in items
         )
+
+
+def test_an_infinite_param_is_refused_not_written_as_infinity() -> None:
+    # JSON has no Infinity (RFC 8259): Qt's parser and MAVSDK's jsoncpp would refuse the whole file
+    m = Mission((MissionItem(0, 3, 16, param1=1e39, x=2.81, y=101.51, z=20),), "px4", 2.8, 101.5, 12.0, 5.0)
+    assert math.isinf(m.items[0].param1)  # beyond float32
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        write_plan(m)

@@ -13,7 +13,8 @@ QGCFencePolygon/RallyPointController; MAVSDK mission_raw/mission_import.cpp):
   uses it). NaN params are JSON null (Qt writes non-finite doubles as null; QGC and MAVSDK read
   null as NaN). `Altitude`/`AltitudeMode` (1 = relative)/`AMSLAltAboveTerrain` are editor-only.
 - geoFence polygons `{"version": 1, "inclusion": bool, "polygon": [[lat, lon], ...]}`;
-  rally points `[lat, lon, alt]`.
+  rally points `[lat, lon, alt]`. A vertex or circle centre is exactly two numbers: QGC's
+  JsonHelper::loadGeoCoordinate (altitude not required) refuses any other count.
 """
 
 from __future__ import annotations
@@ -236,7 +237,7 @@ def _read_fence(fence: dict[str, Any]) -> tuple[FenceZone, ...]:
             raise MissionFileError(f"{where} inclusion must be true or false")
         ring = []
         for point in polygon["polygon"]:
-            if not (isinstance(point, list) and len(point) >= 2 and all(_is_number(v) for v in point[:2])):
+            if not (isinstance(point, list) and len(point) == 2 and all(_is_number(v) for v in point)):
                 raise MissionFileError(f"{where} vertices must be [lat, lon]")
             _check_lat_lon(point[0], point[1], where)
             ring.append((float(point[0]), float(point[1])))
@@ -257,7 +258,7 @@ def _read_circles(circles: Any) -> tuple[FenceZone, ...]:
         body = c.get("circle") if isinstance(c, dict) else None
         centre = body.get("center") if isinstance(body, dict) else None
         radius = body.get("radius") if isinstance(body, dict) else None
-        if not (isinstance(centre, list) and len(centre) >= 2 and all(_is_number(v) for v in centre[:2])):
+        if not (isinstance(centre, list) and len(centre) == 2 and all(_is_number(v) for v in centre)):
             raise MissionFileError(f"{where} needs a center [lat, lon]")
         if not (_is_number(radius) and math.isfinite(float(radius)) and float(radius) > 0):  # type: ignore[arg-type]
             raise MissionFileError(f"{where} radius must be a positive number of metres, got {radius!r}")

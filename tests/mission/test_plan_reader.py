@@ -127,7 +127,7 @@ def test_fence_and_rally_are_read_polygons_first() -> None:
     fence = {"version": 2,
              "circles": [{"circle": {"center": [2.8, 101.5], "radius": 0.5}, "inclusion": False},
                          {"circle": {"center": [2.9, 101.6], "radius": 80}}],
-             "polygons": [{"polygon": [[2.8, 101.5], [2.8, 101.6], [2.9, 101.6, 30]]},
+             "polygons": [{"polygon": [[2.8, 101.5], [2.8, 101.6], [2.9, 101.6]]},
                           {"inclusion": False, "polygon": [[2.8, 101.5], [2.8, 101.6], [2.9, 101.6], [2.8, 101.5]]}]}  # fmt: skip # noqa: E501
     m = read(plan(fence=fence, rally={"version": 2, "points": [[2.81, 101.51, 30], [2.82, 101.52, 0]]}))
     tri = ((2.8, 101.5), (2.8, 101.6), (2.9, 101.6))
@@ -271,6 +271,8 @@ P = [[2.8, 101.5], [2.8, 101.6], [2.9, 101.6]]
         ([{"polygon": P}, {"polygon": "abc"}], "geoFence polygon 2 must be an object with a 'polygon' list"),
         ([{"polygon": P, "inclusion": 1}], "geoFence polygon 1 inclusion must be true or false"),
         ([{"polygon": [[2.8], *P]}], "geoFence polygon 1 vertices must be [lat, lon]"),
+        ([{"polygon": [[2.8, 101.5, 30], *P]}], "geoFence polygon 1 vertices must be [lat, lon]"),  # as QGC
+        ([{"polygon": [[2.8, 101.5, "x"], *P]}], "geoFence polygon 1 vertices must be [lat, lon]"),
         ([{"polygon": ["2.8,101.5", *P]}], "geoFence polygon 1 vertices must be [lat, lon]"),
         ([{"polygon": [["2.8", 101.5], *P]}], "geoFence polygon 1 vertices must be [lat, lon]"),
         ([{"polygon": [[2.8, True], *P]}], "geoFence polygon 1 vertices must be [lat, lon]"),
@@ -285,6 +287,7 @@ def test_a_bad_polygon(polygons: Any, message: str) -> None:
 
 
 C = {"center": [2.8, 101.5], "radius": 5}
+CENTRE = "geoFence circle 2 needs a center [lat, lon]"
 RADIUS = "geoFence circle 2 radius must be a positive number of metres, got"
 
 
@@ -295,6 +298,8 @@ RADIUS = "geoFence circle 2 radius must be a positive number of metres, got"
         ({"circle": 5}, "geoFence circle 2 needs a center [lat, lon]"),
         ({"circle": {"radius": 5}}, "geoFence circle 2 needs a center [lat, lon]"),
         ({"circle": {"center": [2.8], "radius": 5}}, "geoFence circle 2 needs a center [lat, lon]"),
+        *[({"circle": {"center": [2.8, 101.5, v], "radius": 5}}, CENTRE)
+          for v in (0, "x")],  # as QGC: a centre is two values
         ({"circle": {"center": "2.8,101.5", "radius": 5}}, "geoFence circle 2 needs a center [lat, lon]"),
         ({"circle": {"center": [2.8, "101.5"], "radius": 5}}, "geoFence circle 2 needs a center [lat, lon]"),
         ({"circle": {"center": [2.8, 101.5]}}, f"{RADIUS} None"),

@@ -108,11 +108,12 @@ def test_sorties_are_numbered_from_1_and_the_uncoverable_come_once() -> None:
 
 
 def test_tags_replace_the_sortie_number() -> None:
-    tags = [{"vehicle": 1, "sortie": 1}, {"vehicle": 2, "sortie": 1}]
-    doc = json.loads(write_sorties_geojson([route(), route()], tags=tags))
-    want = [*expected(vehicle=1, sortie=1), *expected(vehicle=2, sortie=1), UNCOVERABLE]
-    assert doc == {"type": "FeatureCollection", "features": want}
-    assert "Wäldchen" in write_sorties_geojson([route()])
+    tags = [{"vehicle": 1, "sortie": 1}, {"vehicle": 2, "sortie": 1}, {"vehicle": 2, "sortie": 2}]
+    text = write_sorties_geojson([route(), route(), route()], tags=tags)
+    want = [*expected(vehicle=1, sortie=1), *expected(vehicle=2, sortie=1), *expected(vehicle=2, sortie=2)]
+    assert json.loads(text) == {"type": "FeatureCollection", "features": [*want, UNCOVERABLE]}
+    assert text.startswith('{\n  "type": "FeatureCollection",\n  "features": [\n    {\n      "type"')
+    assert '"name": "Wäldchen"' in text and text.endswith("}\n")
 
 
 def test_no_sorties_no_features() -> None:

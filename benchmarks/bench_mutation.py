@@ -121,6 +121,7 @@ GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
 BUILD = "gcs_planner/mission/build.py"
 WAYPOINTS = "gcs_planner/mission/waypoints.py"
 QGC = "gcs_planner/mission/qgc_plan.py"
+EXPORT = "gcs_planner/mission/export.py"
 SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
@@ -235,6 +236,12 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (QGC, "abs(number) < 2**53", ""): "the bound only picks the text of a whole number (20 or 20.0): at "
     "and beyond 2**52 both read back as the same double in every JSON reader (json, Qt, jsoncpp), and no "
     "shortest float32 text is exactly 2**53 (it has at most 9 significant digits)",
+    (EXPORT, 'if names and suffix != ".geojson"', "NotEq_Gt"): "past the writer check the suffix is "
+    ".geojson, .kml, .plan or .waypoints: all but .geojson sort after '.geojson', so > is !=",
+    (EXPORT, 'if suffix == ".geojson":', "Eq_LtE"): "past the writer check the suffix is .geojson, .kml, "
+    ".plan or .waypoints: only .geojson is <= '.geojson'",
+    (EXPORT, 'if suffix == ".waypoints"', "Eq_GtE"): "past the format check the suffix is .plan or "
+    ".waypoints: only .waypoints is >= '.waypoints'",
     (QGC, "except ValueError as exc:", "ExceptionReplacer"): "json.loads of a str, with parse_int turning "
     "long digit strings into floats, raises only JSONDecodeError (caught above) or RecursionError: no other "
     "ValueError reaches this handler",

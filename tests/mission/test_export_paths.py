@@ -91,6 +91,7 @@ def test_sortie_paths() -> None:
     assert sortie_paths(d / "X.waypoints", 1) == [d / "X-1.waypoints"]
     assert sortie_paths(d / "X.plan", 0) == []
     assert sortie_paths(d / "X.GeoJSON", 3) == [d / "X.GeoJSON"]
+    assert sortie_paths(d / "X.abc", 2) == [d / "X-1.abc", d / "X-2.abc"]  # only a .geojson holds them all
 
 
 def test_one_file_per_sortie_each_its_own_route(tmp_path: Path) -> None:
@@ -110,6 +111,12 @@ def test_sortie_files_may_be_named(tmp_path: Path) -> None:
     assert [r.param1 for r in one if r.command == 16 and r.param1] == [3, 3, 3]
     assert (round(two[-1].x, 4), round(two[-1].y, 4)) == (2.8995, 101.699)  # lands at TWO's finish
     assert (round(one[-1].x, 4), round(one[-1].y, 4)) != (2.8995, 101.699)
+
+
+def test_a_sortie_without_a_name_is_not_left_out(tmp_path: Path) -> None:
+    with pytest.raises(ValueError):
+        export_sorties([ONE, TWO], tmp_path / "f.plan", OPTS, "px4", names=["f-v1.plan"])
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_all_sorties_go_in_one_geojson_whatever_the_names(tmp_path: Path) -> None:
@@ -155,6 +162,11 @@ def test_a_plan_says_its_autopilot(tmp_path: Path) -> None:
     with pytest.raises(MissionFileError) as err:
         load_mission_file(out, "ardupilot")
     assert str(err.value) == "m.Plan is a px4 plan, not for ardupilot"
+    ardu = export_mission(ONE, tmp_path / "a.plan", OPTS, "ardupilot")
+    assert load_mission_file(ardu, "ardupilot").dialect == "ardupilot"
+    with pytest.raises(MissionFileError) as err:
+        load_mission_file(ardu, "px4")
+    assert str(err.value) == "a.plan is a ardupilot plan, not for px4"
 
 
 @pytest.mark.parametrize(

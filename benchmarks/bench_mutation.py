@@ -45,7 +45,12 @@ MODULES: dict[str, list[str]] = {
         V + "test_transfer_units.py",
     ],
     "gcs_planner/vehicle/transfer.py": [V + "test_transfer.py", V + "test_transfer_units.py"],
-    "gcs_planner/mission/fence.py": [M + "test_fence_store.py", M + "test_fence.py", M + "test_build.py"],
+    "gcs_planner/mission/fence.py": [
+        M + "test_fence_store.py",
+        M + "test_fence.py",
+        M + "test_build.py",
+        M + "test_fence_field.py",
+    ],
     "gcs_planner/mission/build.py": [
         M + "test_build_items.py",
         M + "test_build.py",

@@ -165,11 +165,12 @@ def test_a_circle_zone_is_the_obstacles_own_bounding_circle() -> None:
             assert 6.0 <= z.radius_m <= 6.0 + 0.1
 
 
-def test_bars_near_the_path_in_a_full_store_keep_their_distance() -> None:
-    """Thin bars 5.5 m off the path, 10 m long: the bounding circle (radius 5) would come within
-    0.55 m of the path, closer than the 1 m a zone keeps: they stay rectangles (or merge, or are
-    left out), never such circles."""
-    bars = [box(30.0 * i - 5, 5.5, 30.0 * i + 5, 5.6) for i in range(40)]
+@pytest.mark.parametrize("off", [5.5, 5.8])
+def test_bars_near_the_path_in_a_full_store_keep_their_distance(off: float) -> None:
+    """Thin bars 5.5 (or 5.8) m off the path, 10 m long: the bounding circle (radius 5) would come
+    within 0.5 (0.8) m of the path, closer than the 1 m a zone keeps: they stay rectangles (or
+    merge, or are left out), never such circles. (5.8: a clearance of 0.5 m would let the circle in.)"""
+    bars = [box(30.0 * i - 5, off, 30.0 * i + 5, off + 0.1) for i in range(40)]
     path_xy = np.array([[-50.0, 0.0], [1250.0, 0.0]])
     names = [f"bar {i}" for i in range(40)]
     line = LineString(path_xy)

@@ -187,6 +187,7 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FENCE, "lat, lon = frame.latlon(np.array([[cx, cy]]))[0]", "NumberReplacer"): "frame.latlon of one "
     "point is one row: [0] and [-1] are the same row",
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitXor"): "8 n has bit 1 clear: 2 ^ 8 n is 2 + 8 n",
+    (FENCE, "2 + 8 * len(z.vertices)", "Add_BitOr"): "8 n has bit 1 clear: 2 | 8 n is 2 + 8 n",
     (FENCE, "math.sqrt(c.area / math.pi)", "Div_FloorDiv"): "a smaller r: the zone is max(h, r) = h all "
     "the same (see the argument of this line's condition)",
     (FENCE, ", 0.0)", "NumberReplacer"): "the frame's origin height (the line's only 0.0) moves "

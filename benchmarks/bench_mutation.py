@@ -45,7 +45,12 @@ MODULES: dict[str, list[str]] = {
         V + "test_transfer_units.py",
     ],
     "gcs_planner/vehicle/transfer.py": [V + "test_transfer.py", V + "test_transfer_units.py"],
-    "gcs_planner/mission/fence.py": [M + "test_fence_store.py", M + "test_fence.py", M + "test_build.py"],
+    "gcs_planner/mission/fence.py": [
+        M + "test_fence_store.py",
+        M + "test_fence.py",
+        M + "test_build.py",
+        M + "test_fence_field.py",
+    ],
     "gcs_planner/mission/build.py": [
         M + "test_build_items.py",
         M + "test_build.py",
@@ -53,15 +58,27 @@ MODULES: dict[str, list[str]] = {
         M + "test_formats.py",
     ],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
-    "gcs_planner/mission/qgc_plan.py": [M + "test_formats.py", M + "test_mavsdk_import.py"],
+    "gcs_planner/mission/qgc_plan.py": [
+        M + "test_plan_reader.py",
+        M + "test_formats.py",
+        M + "test_mavsdk_import.py",
+    ],
     "gcs_planner/mission/waypoints.py": [
+        M + "test_waypoints_reader.py",
         M + "test_formats.py",
         M + "test_export_readback.py",
-        M + "test_waypoints_reader.py",
     ],
     "gcs_planner/mission/kml.py": [M + "test_export_readback.py", M + "test_formats.py"],
-    "gcs_planner/mission/route_geojson.py": [M + "test_export_readback.py", M + "test_formats.py"],
-    "gcs_planner/mission/export.py": [M + "test_formats.py", M + "test_export_readback.py"],
+    "gcs_planner/mission/route_geojson.py": [
+        M + "test_route_geojson.py",
+        M + "test_export_readback.py",
+        M + "test_formats.py",
+    ],
+    "gcs_planner/mission/export.py": [
+        M + "test_export_paths.py",
+        M + "test_formats.py",
+        M + "test_export_readback.py",
+    ],
     "gcs_planner/field/geojson.py": [F + "test_error_prefix.py", "tests/cli/test_bad_input_cli.py"],
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
@@ -107,6 +124,9 @@ SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
 GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
 BUILD = "gcs_planner/mission/build.py"
+WAYPOINTS = "gcs_planner/mission/waypoints.py"
+QGC = "gcs_planner/mission/qgc_plan.py"
+EXPORT = "gcs_planner/mission/export.py"
 SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
@@ -167,6 +187,7 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FENCE, "lat, lon = frame.latlon(np.array([[cx, cy]]))[0]", "NumberReplacer"): "frame.latlon of one "
     "point is one row: [0] and [-1] are the same row",
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitXor"): "8 n has bit 1 clear: 2 ^ 8 n is 2 + 8 n",
+    (FENCE, "2 + 8 * len(z.vertices)", "Add_BitOr"): "8 n has bit 1 clear: 2 | 8 n is 2 + 8 n",
     (FENCE, "math.sqrt(c.area / math.pi)", "Div_FloorDiv"): "a smaller r: the zone is max(h, r) = h all "
     "the same (see the argument of this line's condition)",
     (FENCE, ", 0.0)", "NumberReplacer"): "the frame's origin height (the line's only 0.0) moves "
@@ -207,6 +228,29 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "<= 0 is == 0",
     (STORED, 'if w["mission_type"] == MISSION_TYPE_RALLY', "Eq_GtE"): "mission types are 0, 1, 2: "
     ">= 2 is == 2",
+    (WAYPOINTS, '"1" if index == 0 else "0"', "Eq_LtE"): "an index from enumerate is never negative: "
+    "<= 0 is == 0",
+    (WAYPOINTS, "current=1 if seq == 0 else 0", "Eq_LtE"): SEQ,
+    (WAYPOINTS, 'if mission.dialect == "ardupilot"', "Eq_LtE"): ONLY_AP,
+    (WAYPOINTS, 'if dialect == "ardupilot" else rows[1:]', "Eq_LtE"): ONLY_AP,
+    (WAYPOINTS, "            seq=0,", "NumberReplacer"): "the writer numbers the rows by their index "
+    "(enumerate): the PX4 home item's own seq is never written",
+    (WAYPOINTS, "home = MissionItem(seq=0,", "NumberReplacer"): "the items are renumbered by enumerate "
+    "right after: the home item's own seq is never read",
+    (QGC, 'if mission.dialect == "ardupilot" and', "Eq_LtE"): ONLY_AP,
+    (QGC, 'if dialect == "ardupilot":', "Eq_LtE"): ONLY_AP,
+    (QGC, "abs(number) < 2**53", ""): "the bound only picks the text of a whole number (20 or 20.0): at "
+    "and beyond 2**52 both read back as the same double in every JSON reader (json, Qt, jsoncpp), and no "
+    "shortest float32 text is exactly 2**53 (it has at most 9 significant digits)",
+    (EXPORT, 'if names and suffix != ".geojson"', "NotEq_Gt"): "past the writer check the suffix is "
+    ".geojson, .kml, .plan or .waypoints: all but .geojson sort after '.geojson', so > is !=",
+    (EXPORT, 'if suffix == ".geojson":', "Eq_LtE"): "past the writer check the suffix is .geojson, .kml, "
+    ".plan or .waypoints: only .geojson is <= '.geojson'",
+    (EXPORT, 'if suffix == ".waypoints"', "Eq_GtE"): "past the format check the suffix is .plan or "
+    ".waypoints: only .waypoints is >= '.waypoints'",
+    (QGC, "except ValueError as exc:", "ExceptionReplacer"): "json.loads of a str, with parse_int turning "
+    "long digit strings into floats, raises only JSONDecodeError (caught above) or RecursionError: no other "
+    "ValueError reaches this handler",
 }
 
 

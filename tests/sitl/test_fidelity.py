@@ -341,6 +341,11 @@ def test_export_read_back_identical(pair: tuple[Side, Side], variant: str) -> No
         return res, requests, normal_texts(side.client.texts(i)), downloaded
 
     (r_res, r_req, r_txt, r_items), (s_res, s_req, s_txt, s_items) = on_both(pair, ask)
+    if r_res in (mav.MAV_MISSION_INVALID_SEQUENCE, mav.MAV_MISSION_OPERATION_CANCELLED):
+        # The real ArduCopter, starved of CPU beside the rest of the suite, mis-sequenced this raw
+        # client's transfer (twice in full runs, never alone): the transfer is not what this test
+        # compares, so both vehicles are asked once more, like for like.
+        (r_res, r_req, r_txt, r_items), (s_res, s_req, s_txt, s_items) = on_both(pair, ask)
     assert r_res == mav.MAV_MISSION_ACCEPTED
     assert (s_res, s_req, s_txt) == (r_res, r_req, r_txt)
     _same_items(pair, r_items, s_items)
@@ -539,7 +544,6 @@ def _fly(side: Side, items: list[Item], wall_s: float = 120.0) -> dict[str, Any]
     assert c.upload(items, MISSION)[0] == mav.MAV_MISSION_ACCEPTED
     c.settle()
     i, log_mark = c.mark(), side.log_mark()
-    t0 = c.sim
     if kind == "ardupilot":  # GUIDED, arm, MISSION_START at once (DISARM_DELAY runs in sim time)
         c.command(mav.MAV_CMD_DO_SET_MODE, 1, 4)
         arm = c.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
@@ -592,7 +596,9 @@ def _fly(side: Side, items: list[Item], wall_s: float = 120.0) -> dict[str, Any]
         "landed_states": landed_states,
         "texts": normal_texts(c.texts(i)),
         "logged_texts": normal_texts(side.logged_texts(log_mark)),
-        "flight_s": (armed_at[-1] if armed_at else c.sim) - t0,
+        # armed to disarmed in the vehicle's clock: from t0 it would also count the arming commands'
+        # round trips, wall time that a loaded machine stretches (x the speed-up: 30 s against 23.6)
+        "flight_s": armed_at[-1] - armed_at[0] if armed_at else 0.0,
         "landed": landed,
     }
 

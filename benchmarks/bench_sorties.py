@@ -123,7 +123,8 @@ def main() -> int:
     ratio = (plan_s + sortie_s) / single_s
     print(
         f"  planning: route {plan_s:.2f} s + sorties and their missions {sortie_s:.2f} s = "
-        f"{ratio:.2f}x the single-tour plan with its mission ({single_s:.2f} s)  (<= 1.5x: {met(ratio <= 1.5)});"
+        f"{ratio:.2f}x the single-tour plan with its mission ({single_s:.2f} s)  "
+        f"(<= 1.5x: {met(ratio <= 1.5)});"
         f" {(plan_s + sortie_s) / plan_s:.2f}x the route alone"
     )
     if args.cli:

@@ -133,6 +133,10 @@ class _Sorties:
         seq = self.work[k]
         return (seq[i - 1] if i > 0 else self.home), (seq[i] if i < len(seq) else self.end_of(k))
 
+    def around(self, k: int, i: int) -> tuple[int, int]:
+        """The nodes before and after the checkpoint at position i of sortie k."""
+        return self.gap(k, i)[0], self.gap(k, i + 1)[1]
+
     def relocate(
         self, c: int, where: dict[int, int], near: Mapping[int, Sequence[int]], touched: set[int]
     ) -> bool:
@@ -142,7 +146,7 @@ class _Sorties:
         if len(work[a]) == 1:
             saved = costs[a]  # the sortie goes
         else:
-            p, q = self.gap(a, i)[0], self.gap(a, i + 1)[1]
+            p, q = self.around(a, i)
             saved = t(p, c) + t(c, q) - t(p, q)
         best: tuple[float, int, int] | None = None
         for nb in near.get(c, ()):
@@ -172,13 +176,13 @@ class _Sorties:
         work, costs, t = self.work, self.costs, self.t
         a = where[c]
         i = work[a].index(c)
-        pa, qa = self.gap(a, i)[0], self.gap(a, i + 1)[1]
+        pa, qa = self.around(a, i)
         for nb in near.get(c, ()):
             b = where.get(nb)
             if b is None or b == a:
                 continue
             j = work[b].index(nb)
-            pb, qb = self.gap(b, j)[0], self.gap(b, j + 1)[1]
+            pb, qb = self.around(b, j)
             new_a = costs[a] - t(pa, c) - t(c, qa) + t(pa, nb) + t(nb, qa)
             new_b = costs[b] - t(pb, nb) - t(nb, qb) + t(pb, c) + t(c, qb)
             fits = new_a <= self.budget + EPS and new_b <= self.budget + EPS

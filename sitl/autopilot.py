@@ -150,10 +150,12 @@ class Land(Task):
 
     speed: Callable[[float], float]
     accel: float
+    drift_to: tuple[float, float] | None = None
+    drift_speed: float = 0.0
 
     def start(self, ap: Autopilot) -> None:
         ap.model.touchdown = None
-        ap.model.fly(Descent(self.speed, self.accel))
+        ap.model.fly(Descent(self.speed, self.accel, drift_to=self.drift_to, drift_speed=self.drift_speed))
         ap.landing = True
         ap.dirty.add("EXTENDED_SYS_STATE")
 
@@ -237,7 +239,8 @@ class Autopilot:
 
     def apply_params(self) -> None:
         self.fl: Flight = self.p.flight({p.name: p.value for p in self.params.params})
-        self.model.lag_k, self.model.lag_tau, self.model.lag_blend = self.fl.lag
+        m = self.model
+        m.lag_k, m.lag_tau, m.lag_blend, m.lag_v_ref = self.fl.lag
 
     def readiness_timeline(self) -> Iterable[Any]:
         return ()

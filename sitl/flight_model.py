@@ -105,6 +105,10 @@ class Descent:
     speed: Callable[[float], float]
     accel: float
     touchdown_speed: float = 0.0
+    #: (e, n) the vehicle still closes on at up to `drift_speed` while it descends (PX4 starts
+    #: a LAND item's descent as it enters the waypoint's acceptance radius, still braking).
+    drift_to: tuple[float, float] | None = None
+    drift_speed: float = 0.0
 
 
 @dataclass
@@ -132,9 +136,12 @@ class FlightModel:
         # lag_k * setpoint - integ, where the integrator `integ` (east, north m/s) follows
         # lag_k * setpoint with time constant lag_tau; the setpoint waits for the vehicle (its
         # trajectory is leashed to it), so the profile is flown in slowed time. lag_k 0: no lag.
+        # Below lag_v_ref the shortfall shrinks with the setpoint (drag grows with speed: the
+        # real SIH follows a leg's first jerk-limited second closely); lag_v_ref 0: it does not.
         self.lag_k = 0.0
         self.lag_tau = 1.0
         self.lag_blend = 0.0
+        self.lag_v_ref = 0.0
         self.integ = (0.0, 0.0)
 
     def fly(self, m: Manoeuvre) -> None:
@@ -191,6 +198,8 @@ class FlightModel:
         k = self.lag_k
         if k <= 0.0:
             return 1.0
+        if self.lag_v_ref > 0.0:
+            k *= min(1.0, v_sp / self.lag_v_ref)
         ie, in_ = self.integ
         a = min(1.0, dt / self.lag_tau)
         self.integ = (ie + (k * v_sp * de - ie) * a, in_ + (k * v_sp * dn - in_) * a)
@@ -229,6 +238,13 @@ class FlightModel:
         s = self.state
         self._lag(dt, 0.0)
         s.ve = s.vn = 0.0
+        if d.drift_to is not None:
+            de, dn = d.drift_to[0] - s.e, d.drift_to[1] - s.n
+            dist = math.hypot(de, dn)
+            if dist > 1e-3:
+                v = min(d.drift_speed, dist / dt, math.sqrt(2.0 * dist))  # eases in over the last metres
+                s.ve, s.vn = de / dist * v, dn / dist * v
+                s.e, s.n = s.e + s.ve * dt, s.n + s.vn * dt
         want = -abs(d.speed(s.u))
         dv = max(-d.accel * dt, min(d.accel * dt, want - s.vu))
         s.vu += dv

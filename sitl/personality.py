@@ -121,7 +121,8 @@ class Flight:
     acceptance_m: float  # default waypoint acceptance radius
     stop_dwell_s: float  # at rest at a stop waypoint before the hold starts
     short_leg_floor: float = 0.0  # a leg takes at least this x its stop-to-stop time
-    lag: tuple[float, float, float] = (0.0, 1.0, 0.0)  # velocity-loop lag (k, tau s, blend), see FlightModel
+    #: velocity-loop lag (k, tau s, blend, v_ref), see FlightModel
+    lag: tuple[float, float, float, float] = (0.0, 1.0, 0.0, 0.0)
 
     def ramp(self, v0: float, v1: float, peak: float) -> float:
         """Ramp duration: the stop rule when one end is at rest, else the corner rule."""

@@ -290,7 +290,7 @@ class Px4(Personality):
             jerk_z=j,
             acceptance_m=p["NAV_ACC_RAD"],
             stop_dwell_s=STOP_DWELL_S,
-            lag=(LAG_K, LAG_TAU_S, LAG_BLEND),
+            lag=(LAG_K, LAG_TAU_S, LAG_BLEND, LAG_V_REF),
         )
 
     def corner_speed(
@@ -318,11 +318,20 @@ STOP_DWELL_S = 0.4  # beyond the hold, which PX4 counts from entering the accept
 #: SIH's velocity loop against drag: a speed change costs LAG_K of it at first, recovered with
 #: time constant LAG_TAU_S (0 -> 5 m/s: 3.4 m/s after 3 s, 4.5 after 10 s, 4.9 after 20 s).
 LAG_K, LAG_TAU_S, LAG_BLEND = 0.6, 5.0, 0.45
+#: ... but a setpoint below LAG_V_REF falls short in proportion (the real one follows a leg's
+#: first second from a hover closely: 15 m from a hover in 5.7-6.2 s to the 2 m radius, 6 runs).
+LAG_V_REF = 5.0
 #: Takeoff (a single mission start): on the ground for 1.4 s after arming ("Takeoff detected"),
 #: the motors ramp for the rest of MPC_TKO_RAMP_T, climb at MPC_TKO_SPEED to MPC_LAND_ALT1, then
-#: at MPC_Z_V_AUTO_UP, level off slowly; the first waypoint becomes current TAKEOFF_SETTLE_S later.
+#: at MPC_Z_V_AUTO_UP, level off slowly; the takeoff item is reached TAKEOFF_SETTLE_S later (the
+#: real one, to 5 m: arming -> reached 7.6-9.5 s, mean 8.6 s, in 6 flights of 2026-12-16).
 TAKEOFF_GROUND_S = 1.4
-TAKEOFF_SETTLE_S = 2.5
+TAKEOFF_SETTLE_S = 0.85
+#: What SIH flies of the vertical speeds asked (2026-12-16, two RTLs from 5 m to RTL_RETURN_ALT
+#: 30 m and down): the RTL climb 2.0 and 2.4 m/s for MPC_Z_V_AUTO_UP 3, the descent above
+#: MPC_LAND_ALT1 1.23 and 1.32 m/s for MPC_Z_V_AUTO_DN 1.5.
+RTL_CLIMB_FLOWN = 0.73
+DESCENT_FLOWN = 0.85
 LAND_DETECT_S = 3.0  # touchdown -> "Landing detected" (the land detector's maybe-landed stages)
 RTL_SETTLE_S = 1.0  # over home before the descent starts
 REACHED_REPEAT_S = 10.0  # MISSION_ITEM_REACHED is re-sent at 1 Hz for this long
@@ -340,12 +349,12 @@ def _given(path: Path) -> Callable[[Autopilot], Path]:
 
 
 def _land_speed(p: Mapping[str, float]) -> object:
-    vd, vl, crawl = p["MPC_Z_V_AUTO_DN"], p["MPC_LAND_SPEED"], p["MPC_LAND_CRWL"]
+    vd, vl, crawl = p["MPC_Z_V_AUTO_DN"] * DESCENT_FLOWN, p["MPC_LAND_SPEED"], p["MPC_LAND_CRWL"]
     a1, a2, a3 = p["MPC_LAND_ALT1"], p["MPC_LAND_ALT2"], p["MPC_LAND_ALT3"]
 
     def speed(h: float) -> float:
-        """MPC_Z_V_AUTO_DN above MPC_LAND_ALT1, linear to MPC_LAND_SPEED at MPC_LAND_ALT2, then
-        MPC_LAND_SPEED, and MPC_LAND_CRWL below MPC_LAND_ALT3."""
+        """MPC_Z_V_AUTO_DN (as SIH flies it) above MPC_LAND_ALT1, linear to MPC_LAND_SPEED at
+        MPC_LAND_ALT2, then MPC_LAND_SPEED, and MPC_LAND_CRWL below MPC_LAND_ALT3."""
         if h > a1:
             return vd
         if h > a2:
@@ -556,27 +565,34 @@ class Px4Autopilot(Autopilot):
     def stop_tasks(self, fly: Fly, hold: float) -> list[Task]:
         return [HoldFrom(fly, hold + self.fl.stop_dwell_s)]
 
-    def _lands_here(self, it: MissionItem) -> bool:
-        """A waypoint without a hold whose next nav item is a LAND within its acceptance radius."""
+    def _ends_here(self, it: MissionItem) -> bool:
+        """A waypoint without a hold whose next nav item is an RTL, or a LAND within its acceptance
+        radius (the real one reports it reached on entering the radius before either: 5.7-6.2 s
+        for 15 m from a hover in both cases, 6 runs)."""
         nxt = self.next_nav(it.seq)
-        if it.command != NAV_WAYPOINT or self.hold_time(it) > 0 or nxt is None or nxt.command != NAV_LAND:
+        if it.command != NAV_WAYPOINT or self.hold_time(it) > 0 or nxt is None:
+            return False
+        if nxt.command == NAV_RTL:
+            return True
+        if nxt.command != NAV_LAND:
             return False
         a, b = self.item_target(it), self.item_target(nxt)
         return math.hypot(a[0] - b[0], a[1] - b[1]) <= self.acceptance(it)
 
     def start_nav(self, it: MissionItem) -> None:
         """The real PX4 (fidelity flights, LAND end) reports such a waypoint reached as it enters
-        the acceptance radius and starts the LAND descent at once, while it still brakes over the
-        last metre or two; it does not come to rest and settle first."""
+        the acceptance radius and starts the LAND descent at once (landed state LANDING within
+        0.2 s, 6 runs), still closing on the land point at ~1 m/s; it does not come to rest and
+        settle first."""
         if it.command == NAV_LAND:
             self.mission_land = True
             target = self.item_target(it)
             s = self.model.state
             if math.hypot(target[0] - s.e, target[1] - s.n) <= self.acceptance(it) + 0.5:
-                fly = Fly(lambda ap: ap.path_to((target[0], target[1], ap.model.state.u)))
-                self.do([fly, *self.land_tasks(), Call(lambda: self.nav_done(it))])
+                land = self.land_tasks(drift_to=(target[0], target[1]), drift_speed=s.ground_speed)
+                self.do([*land, Call(lambda: self.nav_done(it))])
                 return
-        if it.command == NAV_WAYPOINT and not self.model.state.on_ground and self._lands_here(it):
+        if it.command == NAV_WAYPOINT and not self.model.state.on_ground and self._ends_here(it):
             target = self.item_target(it)
             fly = _UntilInside(lambda ap: ap.path_to(target, 0.0), self.acceptance(it))
             self.run.leg_from = (target[0], target[1])
@@ -656,19 +672,19 @@ class Px4Autopilot(Autopilot):
         alt_amsl = round(self.frame.origin.alt + rtl_u)
         self.info("Returning to launch")
         self.info(f"RTL: start return at {alt_amsl} m ({round(rtl_u - home[2])} m above destination)")
-        cruise = p["MPC_XY_CRUISE"]
+        cruise, climb = p["MPC_XY_CRUISE"], self.fl.climb * RTL_CLIMB_FLOWN
         return [
             self.brake(),
-            Fly(lambda ap: ap.vertical_to(rtl_u) if rtl_u > ap.model.state.u + 0.05 else None),
+            Fly(lambda ap: ap.vertical_to(rtl_u, climb) if rtl_u > ap.model.state.u + 0.05 else None),
             Fly(lambda ap: ap.path_to((home[0], home[1], rtl_u), 0.0, cruise)),
             Wait(RTL_SETTLE_S + p["RTL_LAND_DELAY"]),
             Call(lambda: self.info("RTL: land at destination")),
             *self.land_tasks(),
         ]
 
-    def land_tasks(self) -> list[Task]:
+    def land_tasks(self, drift_to: tuple[float, float] | None = None, drift_speed: float = 0.0) -> list[Task]:
         p = self.params.values()
-        return [Land(_land_speed(p), p["MPC_ACC_DOWN_MAX"])]  # type: ignore[arg-type]
+        return [Land(_land_speed(p), p["MPC_ACC_DOWN_MAX"], drift_to, drift_speed)]  # type: ignore[arg-type]
 
     def step(self, dt: float) -> None:
         super().step(dt)

@@ -74,11 +74,18 @@ KNOWN: dict[str, dict[str, Any]] = {
         # its log); compared sorted.
         "same_moment": {"Landing detected", "Mission finished, landed"},
         "sensor_bits_vary": 0,
-        # The real PX4's short flights vary from run to run far more than the bundled one's: the
-        # same LAND mission took 24.3, 28.2, 29.4 and 30.3 s sim (arm to disarm; the bundled one
-        # 30.5), mostly in the takeoff (arming to the takeoff item reached 7.9-10.0 s; SIH
-        # altitude noise of +-1.5 m) and the land detector. Within 25 % of the real one's run.
+        # The real PX4's short flights vary from run to run far more than the bundled one's
+        # (2026-12-16, 9 boots, each flying RTL then LAND as here; vehicle seconds, arm to
+        # disarm): RTL 68-72 s, LAND 22-27.9 s (mean 24.4), bundled 73.0 and 26.4 s; mostly in
+        # the land detector on SIH's +-1.5 m altitude noise (touchdown -> "Landing detected"
+        # 3-6 s). Within 25 % of the real one's run. (Until this calibration the bundled LAND
+        # flight took 30.75 s: its takeoff item was reached 2.5 s after levelling off, its
+        # first leg crept from the hover, its LAND item flew to rest first; see sitl/px4.py.)
         "flight_tolerance": 0.25,
+        # The parts before the end, each within what the real one spread over 6 flights:
+        # arming -> takeoff reached 7.6-9.5 s (bundled 8.6), the 15 m leg to the 2 m radius
+        # 5.7-6.2 s (bundled 5.65).
+        "phase_tolerance_s": {"takeoff_s": 1.5, "leg_s": 1.0},
         "may_halve": False,
         # The real PX4 queues MISSION_ITEM_REACHED and sends the newest from its next stream
         # update: the fly-through waypoint before an RTL item, done in the same instant, came
@@ -98,6 +105,9 @@ KNOWN: dict[str, dict[str, Any]] = {
         # boot; the bundled one reports neither as enabled. Compared without them.
         "sensor_bits_vary": mav.MAV_SYS_STATUS_GEOFENCE | mav.MAV_SYS_STATUS_LOGGING,
         "flight_tolerance": 0.15,
+        # 2 boots x RTL + LAND (2026-12-16): arming -> takeoff reached 8.0-8.25 s (bundled
+        # 8.25-8.56), the leg 8.5 s (bundled 8.44-8.5); at 4 Hz telemetry each is +-0.25 s.
+        "phase_tolerance_s": {"takeoff_s": 1.0, "leg_s": 1.0},
         "reached_may_add_merged": False,
         # With both vehicles and their clients busy on this 2-core machine, the real one sent one
         # of the requested streams at exactly half the rate in some runs (GPS_RAW_INT in one,
@@ -584,6 +594,12 @@ def _fly(side: Side, items: list[Item], wall_s: float = 120.0) -> dict[str, Any]
         elif t == "EXTENDED_SYS_STATE" and (not landed_states or landed_states[-1] != m.landed_state):
             landed_states.append(m.landed_state)
     armed_at = [s for s, m in window if m.get_type() == "HEARTBEAT" and m.base_mode & 128]
+    reached_t: dict[int, float] = {}  # each item's first MISSION_ITEM_REACHED, from the arming
+    for sim_t, m in window:
+        if m.get_type() == "MISSION_ITEM_REACHED" and armed_at and sim_t >= armed_at[0]:
+            reached_t.setdefault(m.seq, sim_t - armed_at[0])
+    takeoff = next(it.seq for it in items if it.command == mav.MAV_CMD_NAV_TAKEOFF)
+    after = sorted(t for seq, t in reached_t.items() if seq > takeoff)
     # A state that lasted less than a second of sim time is a transition seen or not by chance
     # (PX4 at its RTL item: (seq, COMPLETE, 1) briefly before (seq, COMPLETE, 2) in some runs).
     steady = [k for n, (k, t) in enumerate(mcs) if n == len(mcs) - 1 or mcs[n + 1][1] - t >= 1.0]
@@ -599,6 +615,10 @@ def _fly(side: Side, items: list[Item], wall_s: float = 120.0) -> dict[str, Any]
         # armed to disarmed in the vehicle's clock: from t0 it would also count the arming commands'
         # round trips, wall time that a loaded machine stretches (x the speed-up: 30 s against 23.6)
         "flight_s": armed_at[-1] - armed_at[0] if armed_at else 0.0,
+        # arming -> the takeoff item reached; -> the waypoint after it reached (or the end item
+        # reported with it)
+        "takeoff_s": reached_t.get(takeoff),
+        "leg_s": after[0] - reached_t[takeoff] if after and takeoff in reached_t else None,
         "landed": landed,
     }
 
@@ -671,6 +691,10 @@ def _compare_flight(kind: str, real_f: dict[str, Any], sim_f: dict[str, Any]) ->
     assert real_phases, real_f["modes"]  # at least the flight itself (armed, ACTIVE)
     after = KNOWN[kind]["after_landing_modes"]
     assert real_f["modes"][-1][0] in after and sim_f["modes"][-1][0] in after
+    for phase, within in KNOWN[kind]["phase_tolerance_s"].items():
+        real_s, sim_s = real_f[phase], sim_f[phase]
+        assert real_s is not None and sim_s is not None, (phase, real_s, sim_s)
+        assert abs(sim_s - real_s) <= within, f"{phase}: sim {sim_s:.2f} s, real {real_s:.2f} s"
     # A one-minute flight: mostly takeoff and landing, the parts with the largest constants.
     tolerance = KNOWN[kind]["flight_tolerance"]
     assert abs(sim_f["flight_s"] - real_f["flight_s"]) <= tolerance * real_f["flight_s"], (

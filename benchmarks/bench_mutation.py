@@ -50,6 +50,7 @@ MODULES: dict[str, list[str]] = {
         M + "test_fence.py",
         M + "test_build.py",
         M + "test_fence_field.py",
+        M + "test_fence_merge.py",
     ],
     "gcs_planner/mission/build.py": [
         M + "test_build_items.py",
@@ -104,6 +105,8 @@ ONLY: dict[str, tuple[str | None, ...]] = {
         "_circle_zone",
         "_candidates",
         "_merged",
+        "_merge_neighbours",
+        "coarse",
         "fit_fence",
         "xy",
     ),

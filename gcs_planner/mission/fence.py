@@ -108,23 +108,22 @@ def _circle_zone(geom: BaseGeometry) -> tuple[float, float, float]:
     return float(centre.x), float(centre.y), far + GROW_M
 
 
-def _candidates(poly: Polygon, line: BaseGeometry, need: float, shapes: _Cover) -> list[_Zone]:
-    """Zones containing `poly` that keep `need` off the path, cheapest first (the raw one last)."""
+def _candidates(i: int, line: BaseGeometry, need: float, shapes: _FieldShapes) -> list[_Zone]:
+    """Zones containing part `i` that keep `need` off the path, cheapest first (the raw one last)."""
     out: list[_Zone] = []
-    (x, y, r), disc, rect = shapes
-    gap = float(line.distance(Point(x, y))) - r
+    poly = shapes.parts[i]
+    (x, y, r), disc, rect, centre = shapes.cover((i,))
+    gap = float(line.distance(centre)) - r
     if gap >= need:
         out.append(_Zone(disc, (x, y, r), [], gap))
     if rect is not None and rect.distance(line) >= need:
         out.append(_Zone(rect, None, [], float(rect.distance(line))))
     t = min(MAX_TOLERANCE_M, float(line.distance(poly)) / 4.0)
     if len(poly.exterior.coords) > 9 and t >= 0.05:
-        coarse = poly.buffer(1.05 * t, quad_segs=8).simplify(t, preserve_topology=True)
-        if isinstance(coarse, Polygon) and coarse.buffer(CONTAIN_TOL_M).contains(poly):
-            coarse = shapely.Polygon(coarse.exterior)
-            if coarse.distance(line) >= need:
-                out.append(_Zone(coarse, None, [], float(coarse.distance(line))))
-    raw = shapely.Polygon(poly.exterior)
+        coarse = shapes.coarse(i, t)
+        if coarse is not None and coarse.distance(line) >= need:
+            out.append(_Zone(coarse, None, [], float(coarse.distance(line))))
+    raw = shapes.raw(i)
     out.append(_Zone(raw, None, [], float(raw.distance(line))))
     return sorted(out, key=lambda z: z.cost())
 
@@ -165,9 +164,9 @@ def _coarsened(options: list[list[_Zone]], fixed: tuple[int, int], store: FenceS
 
 def _merged(a: _Zone, b: _Zone, shapes: _FieldShapes, line: BaseGeometry, need: float) -> _Zone | None:
     """The cheapest zone covering both zones' obstacles that keeps `need` off the path."""
-    members = a.members + b.members
-    (x, y, r), disc, rect = shapes.cover(tuple(sorted(members)))
-    gap = float(line.distance(Point(x, y))) - r
+    members = sorted(a.members + b.members)  # two sorted runs: a linear merge
+    (x, y, r), disc, rect, centre = shapes.cover(tuple(members))
+    gap = float(line.distance(centre)) - r
     if gap >= need:
         return _Zone(disc, (x, y, r), members, gap)
     if rect is not None and rect.distance(line) >= need:
@@ -175,7 +174,57 @@ def _merged(a: _Zone, b: _Zone, shapes: _FieldShapes, line: BaseGeometry, need: 
     return None
 
 
-_Cover = tuple[tuple[float, float, float], Polygon, "Polygon | None"]  # circle, its disc, rectangle
+_Members = tuple[int, ...]  # a zone's obstacles: its name (each obstacle is in exactly one zone)
+
+
+def _merge_neighbours(
+    zones: list[_Zone], fixed: tuple[int, int], store: FenceStore, shapes: _FieldShapes, line: BaseGeometry
+) -> list[_Zone]:
+    """Merge neighbours while the fence is too large and a merge saves items: each round the pair
+    (a zone, one of its 5 nearest) that saves the most, the first such in zone order.
+
+    A pair's merge depends only on its two zones, and a zone's best pair only on its neighbours,
+    so a zone whose 5 nearest are the ones of the round before keeps its best pair: a round
+    re-prices the zones next to the last merge, not every pair."""
+    merges: dict[tuple[_Members, _Members], _Zone | None] = {}
+    best_of: dict[_Members, tuple[tuple[_Members, ...], tuple[int, _Members, _Zone] | None]] = {}
+    while _over(_total(zones, fixed), store) and len(zones) > 1:
+        best: tuple[int, int, int, _Zone] | None = None
+        centres = np.array([z.centre() for z in zones])
+        nearest = np.argsort(
+            np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1)), axis=1
+        )
+        keys = [tuple(z.members) for z in zones]
+        for a, za in enumerate(zones):
+            near = nearest[a, 1:6].tolist()
+            ids = tuple(keys[b] for b in near)
+            kept = best_of.get(keys[a])
+            if kept is None or kept[0] != ids:
+                mine: tuple[int, _Members, _Zone] | None = None
+                for b, zb in zip(near, (zones[b] for b in near), strict=True):
+                    key = (keys[a], keys[b])
+                    if key not in merges:
+                        need = min(FENCE_CLEARANCE_M, min(za.gap_m, zb.gap_m))
+                        merges[key] = _merged(za, zb, shapes, line, need)
+                    m = merges[key]
+                    if m is None:
+                        continue
+                    saved = za.cost()[0] + zb.cost()[0] - m.cost()[0]
+                    if saved > 0 and (mine is None or saved > mine[0]):
+                        mine = (saved, keys[b], m)
+                kept = best_of[keys[a]] = (ids, mine)
+            mine = kept[1]
+            if mine is not None and (best is None or mine[0] > best[0]):
+                best = (mine[0], a, near[ids.index(mine[1])], mine[2])
+        if best is None:
+            break
+        _, a, b, m = best
+        zones = [z for k, z in enumerate(zones) if k not in (a, b)] + [m]
+    return zones
+
+
+#: circle (x, y, r), its disc, the rectangle (None where degenerate), the circle's centre
+_Cover = tuple[tuple[float, float, float], Polygon, "Polygon | None", Point]
 
 
 @dataclass
@@ -186,6 +235,27 @@ class _FieldShapes:
 
     parts: list[Polygon]
     covers: dict[tuple[int, ...], _Cover] = field(default_factory=dict)
+    coarsened: dict[tuple[int, float], Polygon | None] = field(default_factory=dict)
+    rings: dict[int, Polygon] = field(default_factory=dict)
+
+    def coarse(self, i: int, t: float) -> Polygon | None:
+        """Part `i` grown by 1.05 t and simplified by t, where that still holds it (else None).
+        t is capped (MAX_TOLERANCE_M) for every part farther than 4 t from the path, so most
+        fits ask for the same t."""
+        key = (i, t)
+        if key not in self.coarsened:
+            poly = self.parts[i]
+            coarse = poly.buffer(1.05 * t, quad_segs=8).simplify(t, preserve_topology=True)
+            holds = isinstance(coarse, Polygon) and coarse.buffer(CONTAIN_TOL_M).contains(poly)
+            self.coarsened[key] = shapely.Polygon(coarse.exterior) if holds else None
+        return self.coarsened[key]
+
+    def raw(self, i: int) -> Polygon:
+        """Part `i` without its holes: the tightest zone."""
+        got = self.rings.get(i)
+        if got is None:
+            got = self.rings[i] = shapely.Polygon(self.parts[i].exterior)
+        return got
 
     def cover(self, members: tuple[int, ...]) -> _Cover:
         got = self.covers.get(members)
@@ -198,11 +268,9 @@ class _FieldShapes:
             x, y, r = _circle_zone(geom)
             rect = geom.minimum_rotated_rectangle.buffer(GROW_M, join_style="mitre")
             ok = isinstance(rect, Polygon) and len(rect.exterior.coords) == 5
-            got = self.covers[members] = (
-                (x, y, r),
-                Point(x, y).buffer(r, quad_segs=32),
-                rect if ok else None,
-            )
+            centre = Point(x, y)
+            disc = centre.buffer(r, quad_segs=32)
+            got = self.covers[members] = ((x, y, r), disc, rect if ok else None, centre)
         return got
 
 
@@ -249,39 +317,14 @@ def fit_fence(
     head: list[FenceZone] = [FencePolygon(True, tuple(boundary))] if boundary is not None else []
     fixed = fence_cost(head) if head else (0, 5)
     shapes = _field_shapes(home, tuple(tuple(map(tuple, ring)) for ring in obstacles))
-    parts = shapes.parts
     options = [
-        _candidates(poly, line, min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line))), shapes.cover((i,)))
-        for i, poly in enumerate(parts)
+        _candidates(i, line, min(FENCE_CLEARANCE_M, 0.5 * float(poly.distance(line))), shapes)
+        for i, poly in enumerate(shapes.parts)
     ]
     zones = _coarsened(options, fixed, store)
     for i, zone in enumerate(zones):
         zone.members = [i]
-    # merge neighbours while the fence is too large and a merge saves items; a pair's merge depends
-    # only on its two zones, so it is computed once however many rounds see the pair again
-    merges: dict[tuple[tuple[int, ...], tuple[int, ...]], _Zone | None] = {}
-    while _over(_total(zones, fixed), store) and len(zones) > 1:
-        best: tuple[int, int, int, _Zone] | None = None
-        centres = np.array([z.centre() for z in zones])
-        nearest = np.argsort(
-            np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1)), axis=1
-        )
-        for a in range(len(zones)):
-            for b in nearest[a, 1:6].tolist():
-                key = (tuple(zones[a].members), tuple(zones[b].members))
-                if key not in merges:
-                    need = min(FENCE_CLEARANCE_M, min(zones[a].gap_m, zones[b].gap_m))
-                    merges[key] = _merged(zones[a], zones[b], shapes, line, need)
-                m = merges[key]
-                if m is None:
-                    continue
-                saved = zones[a].cost()[0] + zones[b].cost()[0] - m.cost()[0]
-                if saved > 0 and (best is None or saved > best[0]):
-                    best = (saved, a, b, m)
-        if best is None:
-            break
-        _, a, b, m = best
-        zones = [z for k, z in enumerate(zones) if k not in (a, b)] + [m]
+    zones = _merge_neighbours(zones, fixed, store, shapes, line)
     omitted: list[str] = []
     if _over(_total(zones, fixed), store):
         zones.sort(key=lambda z: z.gap_m)  # nearest the path first: those are kept

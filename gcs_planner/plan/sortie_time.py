@@ -49,7 +49,9 @@ class SortieTimes:
         self._memo: dict[tuple[int, int], float] = {}
         self._base: dict[int, float] = {}
         self._stops: dict[int, float] = {}
-        legs.prefetch(0, list(range(first, len(legs.points))))  # every sortie flies out and back
+        # every sortie flies out and back, the last one to the finish: one search from each end
+        for end in dict.fromkeys((0, finish)):
+            legs.prefetch(end, list(range(first, len(legs.points))))
 
     def __call__(self, a: int, b: int) -> float:
         key = (a, b)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 
@@ -191,16 +192,26 @@ def test_ardupilot_mission_auto_during_rtl_and_seq_back_to_zero(sim):
 
 
 def test_link_drop_silences_both_directions_then_resumes(sim):
-    v, gcs = sim(drop_at_s=0.8, drop_for_s=1.5)
-    time.sleep(max(0.0, 0.85 - v.link.elapsed()))
-    gcs.drain(0.1)
-    assert gcs.drain(1.2) == []  # nothing gets through during the blackout
-    ack_during = gcs.command(
-        mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=0.2, attempts=1
+    """The blackout is a wall-clock fault of the link (the link's own clock, `elapsed`); what the
+    ground station sees is judged by the vehicle's clock in the messages, not by when this test's
+    thread happens to look: nothing the vehicle sent in the blackout arrives (a gap in time_boot_ms
+    as long as the blackout, at speed-up 1), a command sent in it is never answered, and the
+    link comes back."""
+    drop_at, drop_for = 0.8, 1.5
+    v, gcs = sim(drop_at_s=drop_at, drop_for_s=drop_for)
+    assert _wait(lambda: v.link.elapsed() >= drop_at + 0.05, 3.0)
+    dropped_in = v.link.stats.dropped_in
+    gcs.mav.command_long_send(
+        1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0
     )
-    assert ack_during is None
-    assert gcs.recv("HEARTBEAT", 3.0) is not None
-    assert v.link.stats.dropped_in >= 1
+    sent_in_blackout = v.link.elapsed() < drop_at + drop_for
+    got = gcs.drain(max(0.0, drop_at + drop_for - v.link.elapsed()) + 1.0)
+    assert sent_in_blackout and v.link.stats.dropped_in > dropped_in
+    assert not [m for m in got if m.get_type() == "COMMAND_ACK"]  # the command never reached it
+    stamps = [m.time_boot_ms for m in got if hasattr(m, "time_boot_ms")]
+    assert stamps and max(b - a for a, b in itertools.pairwise(stamps)) >= 1000 * (drop_for - 0.3)
+    assert v.link.stats.dropped_out >= 1
+    assert gcs.recv("HEARTBEAT", 3.0) is not None  # and it resumes
 
 
 def test_loss_is_seeded_and_roughly_right(sim):

@@ -201,8 +201,8 @@ def _merge_neighbours(
             kept = best_of.get(keys[a])
             if kept is None or kept[0] != ids:
                 mine: tuple[int, _Members, _Zone] | None = None
-                for b, zb in zip(near, (zones[b] for b in near), strict=True):
-                    key = (keys[a], keys[b])
+                for b in near:
+                    zb, key = zones[b], (keys[a], keys[b])
                     if key not in merges:
                         need = min(FENCE_CLEARANCE_M, min(za.gap_m, zb.gap_m))
                         merges[key] = _merged(za, zb, shapes, line, need)

@@ -94,7 +94,9 @@ def plan_sorties(
     sorties = min(splits, key=lambda s: _total(s, times, finish))
     near = _near(legs, tour)
     ropts = route_options or RouteOptions()
-    sorties = improve(sorties, times, budget_s, near, _reorderer(times, ropts, finish), 0, finish)
+    sorties = improve(
+        sorties, times, budget_s, near, _reorderer(times, ropts, finish), 0, finish, floor=times.floor
+    )
     plans, routes, secs = [], [], []
     for k, seq in enumerate(sorties):
         end = finish if k == len(sorties) - 1 else 0

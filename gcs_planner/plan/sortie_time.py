@@ -49,6 +49,13 @@ class SortieTimes:
         self._memo: dict[tuple[int, int], float] = {}
         self._base: dict[int, float] = {}
         self._stops: dict[int, float] = {}
+        lim = rule.limits
+        if lim.dialect == "ardupilot":
+            speeds = [lim.get("WPNAV_SPEED") / 100.0, lim.get("RTL_SPEED") / 100.0]
+        else:
+            speeds = [lim.get("MPC_XY_CRUISE"), lim.get("MPC_XY_VEL_MAX")]
+        self._v_top = max(rule.speed_m_s, *speeds)
+        self._cut_m = 2.0 * max(rule.accept_m, lim.acceptance_radius_m)
         # every sortie flies out and back, the last one to the finish: one search from each end
         for end in dict.fromkeys((0, finish)):
             legs.prefetch(end, list(range(first, len(legs.points))))
@@ -59,6 +66,14 @@ class SortieTimes:
         if got is None:
             got = self._memo[key] = self._compute(a, b)
         return got
+
+    def floor(self, a: int, b: int) -> float:
+        """A lower bound of t(a, b) that prices nothing: the straight distance, less what a
+        hold-0 stop's merged corners may cut (two acceptance radii), at the highest speed the model
+        flies any part of a sortie (the mission's, the cruise and RTL speeds, the top speed);
+        every other term of a leg (stops, dwell, climbs, the end) takes time, never gives it."""
+        pa, pb = self.legs.points[a], self.legs.points[b]
+        return max(0.0, math.hypot(pa[0] - pb[0], pa[1] - pb[1]) - self._cut_m) / self._v_top
 
     def sortie(self, nodes: list[int] | np.ndarray) -> float:
         """Time of a sortie given as nodes start, checkpoints..., end (start or finish)."""

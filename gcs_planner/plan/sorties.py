@@ -84,12 +84,16 @@ def improve(
     home: int = 0,
     finish: int = 0,
     max_rounds: int = 8,
+    floor: Time | None = None,
 ) -> list[list[int]]:
     """Moves between sorties while the total time falls: relocate a checkpoint (to a position next
     to one of its `near` neighbours in another sortie), swap two checkpoints of different sorties,
     and `reorder` each sortie a move touched. Every sortie stays within `budget`; a sortie emptied
-    by relocations is dropped. The last sortie keeps the finish."""
-    st = _Sorties([list(s) for s in sorties], t, budget, home, finish)
+    by relocations is dropped. The last sortie keeps the finish. `floor(a, b) <= t(a, b)` for
+    every pair (default 0): a move it shows cannot gain is passed over before its new legs are
+    priced."""
+    floor = floor or _no_floor
+    st = _Sorties([list(s) for s in sorties], t, budget, home, finish, floor)
     for _ in range(max_rounds):
         touched: set[int] = set()
         where = {c: k for k, s in enumerate(st.work) for c in s}
@@ -108,7 +112,7 @@ def improve(
             work = [s for s in st.work if s]
             if not keep_last_finish:  # the last sortie emptied: the new last must reach the finish
                 work = _refit_finish(work, t, budget, home, finish)
-            st = _Sorties(work, t, budget, home, finish)
+            st = _Sorties(work, t, budget, home, finish, floor)
         if not touched:
             break
     return st.work
@@ -118,8 +122,9 @@ class _Sorties:
     """The sorties being improved and their times; a move is priced by the legs it changes (a
     sortie's time is a sum over its legs), and a sortie it touches is summed again whole."""
 
-    def __init__(self, work: list[list[int]], t: Time, budget: float, home: int, finish: int):
+    def __init__(self, work: list[list[int]], t: Time, budget: float, home: int, finish: int, floor: Time):
         self.work, self.t, self.budget, self.home, self.finish = work, t, budget, home, finish
+        self.floor = floor
         self.costs = [self.cost(k) for k in range(len(work))]
 
     def end_of(self, k: int) -> int:
@@ -140,7 +145,7 @@ class _Sorties:
     def relocate(
         self, c: int, where: dict[int, int], near: Mapping[int, Sequence[int]], touched: set[int]
     ) -> bool:
-        work, costs, t = self.work, self.costs, self.t
+        work, costs, t, fl = self.work, self.costs, self.t, self.floor
         a = where[c]
         i = work[a].index(c)
         if len(work[a]) == 1:
@@ -156,6 +161,9 @@ class _Sorties:
             j = work[b].index(nb)
             for pos in (j, j + 1):
                 u, v = self.gap(b, pos)
+                most = saved - (fl(u, c) + fl(c, v) - t(u, v))  # the gain is at most this
+                if most <= EPS or (best is not None and most <= best[0]):
+                    continue
                 new_b = costs[b] + t(u, c) + t(c, v) - t(u, v)
                 gain = saved - (new_b - costs[b])
                 if new_b <= self.budget + EPS and gain > EPS and (best is None or gain > best[0]):
@@ -173,7 +181,7 @@ class _Sorties:
     def swap(
         self, c: int, where: dict[int, int], near: Mapping[int, Sequence[int]], touched: set[int]
     ) -> bool:
-        work, costs, t = self.work, self.costs, self.t
+        work, costs, t, fl = self.work, self.costs, self.t, self.floor
         a = where[c]
         i = work[a].index(c)
         pa, qa = self.around(a, i)
@@ -183,6 +191,9 @@ class _Sorties:
                 continue
             j = work[b].index(nb)
             pb, qb = self.around(b, j)
+            out = t(pa, c) + t(c, qa) + t(pb, nb) + t(nb, qb)  # the legs the swap replaces
+            if fl(pa, nb) + fl(nb, qa) + fl(pb, c) + fl(c, qb) >= out - EPS:
+                continue  # the new legs cannot be shorter
             new_a = costs[a] - t(pa, c) - t(c, qa) + t(pa, nb) + t(nb, qa)
             new_b = costs[b] - t(pb, nb) - t(nb, qb) + t(pb, c) + t(c, qb)
             fits = new_a <= self.budget + EPS and new_b <= self.budget + EPS
@@ -193,6 +204,10 @@ class _Sorties:
                 touched.update((a, b))
                 return True
         return False
+
+
+def _no_floor(_a: int, _b: int) -> float:
+    return 0.0
 
 
 def _refit_finish(work: list[list[int]], t: Time, budget: float, home: int, finish: int) -> list[list[int]]:

@@ -88,3 +88,35 @@ def test_the_matrix_is_zero_between_home_nodes_and_out_differs_from_back() -> No
     assert m[0, 2] != m[2, 0]  # the takeoff is in the out leg, the landing in the way back
     with pytest.raises(ValueError):
         times(2, 2)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(0, 2**31 - 1),
+    st.sampled_from(["px4", "ardupilot"]),
+    st.sampled_from(["rtl", "land"]),
+    st.booleans(),
+    st.floats(2.0, 12.0),
+    st.sampled_from([0.0, 1.0, 3.0]),
+    st.floats(3.0, 15.0),
+)
+def test_the_floor_is_never_above_a_leg(
+    seed: int, dialect: str, end: str, to_finish: bool, speed: float, hold: float, cruise: float
+) -> None:
+    """`floor` lets the sortie moves pass over a candidate unpriced, so it must be below every
+    leg the model prices: out, back, to the finish, between checkpoints; any hold (0: the stops
+    become corners PX4 may merge), any mission speed, and a vehicle cruise / RTL speed that may be
+    faster than the mission's."""
+    rng = np.random.default_rng(seed)
+    n = 7
+    legs = FakeLegs(rng, n)
+    finish = 1 if to_finish else 0
+    first = 2 if to_finish else 1
+    params = {"MPC_XY_CRUISE": cruise} if dialect == "px4" else {"RTL_SPEED": cruise * 100.0}
+    limits = VehicleLimits(dialect, params)  # type: ignore[arg-type]
+    rule = StopRule(limits, 30.0, speed, hold, 2.0 if dialect == "px4" else 0.0, end)  # type: ignore[arg-type]
+    times = SortieTimes(legs, finish, first, rule)  # type: ignore[arg-type]
+    for a, b in itertools.permutations(range(n), 2):
+        if max(a, b) < first:
+            continue
+        assert times.floor(a, b) <= times(a, b) + 1e-9, (a, b)

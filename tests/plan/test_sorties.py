@@ -149,3 +149,33 @@ def test_an_emptied_last_sortie_hands_the_finish_on() -> None:
     costs = [sortie_cost(s, t, 0, 1 if k == len(got) - 1 else 0) for k, s in enumerate(got)]
     assert max(costs) <= budget + 1e-9
     assert sorted(c for s in got for c in s) == tour
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 7), st.integers(0, 2**31 - 1), st.floats(0.0, 1.0), st.floats(0.0, 1.0))
+def test_a_floor_changes_which_legs_are_priced_not_the_sorties(
+    n: int, seed: int, slack: float, k: float
+) -> None:
+    """improve with a lower bound of the times (k of the real one, 0 <= k <= 1: from useless to
+    exact) makes the same sorties as without, and prices no more legs."""
+    rng = np.random.default_rng(seed)
+    m = random_times(rng, n + 1)
+    t = matrix_time(m)
+    priced: dict[str, set[tuple[int, int]]] = {"with": set(), "without": set()}
+
+    def counted(name: str):
+        def f(a: int, b: int) -> float:
+            priced[name].add((a, b))
+            return t(a, b)
+
+        return f
+
+    tour = list(range(1, n + 1))
+    tightest = max(t(0, c) + t(c, 0) for c in tour)
+    budget = tightest + slack * (sortie_cost(tour, t, 0, 0) - tightest) + 1.0
+    parts = split_tour(tour, t, budget)
+    near = {c: [d for d in tour if d != c] for c in tour}
+    plain = improve(parts, counted("without"), budget, near, exact_reorder(t))
+    bounded = improve(parts, counted("with"), budget, near, exact_reorder(t), floor=lambda a, b: k * t(a, b))
+    assert bounded == plain
+    assert priced["with"] <= priced["without"]

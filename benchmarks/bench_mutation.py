@@ -1,6 +1,6 @@
 """Mutation testing of the rooms that keep a drone out of a tree: kill rate per module.
 
-    pip install -e ".[mutation]" && python benchmarks/bench_mutation.py [--modules a,b] [-j 2]
+    pip install -e ".[mutation]" && python benchmarks/bench_mutation.py [--modules a,b] [-j 2] [-w 4]
 
 Each module is mutated by cosmic-ray in a fresh clone of HEAD (the working tree is never
 touched), and every mutant runs the tests that guard that module. A mutant the tests do not kill
@@ -16,6 +16,12 @@ Equivalent by construction (recognised from the source, not from the outcome):
 - `@dataclass(frozen=True)` -> `frozen=False` (nothing assigns to those objects).
 Further equivalent mutants are argued one by one in ARGUED (module, a piece of source holding the
 mutated spot, operator).
+
+`-j` mutates modules side by side; `-w N` (`--workers`) runs N mutants of each module at once: the
+session is split round-robin into N session files, each run by its own `cosmic-ray exec` in its own
+clone (cosmic-ray mutates the file in place, so two mutants never share a checkout), and the N
+results are read back as one. Worth it for guards that mostly wait (fly.py's tests wait on the fake
+vehicle: 39 s wall, 3 s CPU a run); CPU-bound guards gain little on 2 cores.
 """
 
 from __future__ import annotations
@@ -339,7 +345,29 @@ def _prune(db: Path, module: str, lines: list[str], spans, res: Result, argued_o
     con.close()
 
 
-def run_module(module: str, tests: list[str], timeout_s: float, argued_only: bool = False) -> Result:
+def _split(db: Path, parts: int) -> list[Path]:
+    """The session's pending work items dealt round-robin into `parts` session files."""
+    con = sqlite3.connect(db)
+    jobs = [j for (j,) in con.execute("select job_id from work_items order by job_id")]
+    con.close()
+    out = []
+    for k in range(parts):
+        part = db.with_name(f"{db.stem}-{k}{db.suffix}")
+        shutil.copyfile(db, part)
+        con = sqlite3.connect(part)
+        with con:
+            for i, job in enumerate(jobs):
+                if i % parts != k:
+                    con.execute("delete from mutation_specs where job_id = ?", (job,))
+                    con.execute("delete from work_items where job_id = ?", (job,))
+        con.close()
+        out.append(part)
+    return out
+
+
+def run_module(
+    module: str, tests: list[str], timeout_s: float, argued_only: bool = False, workers: int = 1
+) -> Result:
     t0 = time.perf_counter()
     res = Result(module)
     with tempfile.TemporaryDirectory(prefix="mutation-") as tmp:
@@ -369,9 +397,27 @@ def run_module(module: str, tests: list[str], timeout_s: float, argued_only: boo
         lines = source.splitlines()
         spans = _annotation_spans(source)
         _prune(db, module, lines, spans, res, argued_only)
-        subprocess.run([cr, "exec", str(cfg), str(db)], cwd=clone, check=True, capture_output=True)
-        dump = subprocess.run([cr, "dump", str(db)], cwd=clone, check=True, capture_output=True, text=True)
-        for row in dump.stdout.splitlines():
+        parts = _split(db, workers) if workers > 1 else [db]
+        clones = [clone]
+        for k in range(1, len(parts)):  # one checkout per worker: a mutant is written into its clone
+            clones.append(Path(tmp) / f"repo-{k}")
+            subprocess.run(["git", "clone", "-q", str(clone), str(clones[-1])], check=True)
+        with ThreadPoolExecutor(len(parts)) as pool:
+            list(
+                pool.map(
+                    lambda pc: subprocess.run(
+                        [cr, "exec", str(cfg), str(pc[0])], cwd=pc[1], check=True, capture_output=True
+                    ),
+                    zip(parts, clones, strict=True),
+                )
+            )
+        dumped = []
+        for part in parts:
+            dump = subprocess.run(
+                [cr, "dump", str(part)], cwd=clone, check=True, capture_output=True, text=True
+            )
+            dumped.extend(dump.stdout.splitlines())
+        for row in dumped:
             job, outcome = json.loads(row)
             if not outcome:
                 continue
@@ -409,12 +455,17 @@ def main() -> None:
         action="store_true",
         help="run only the mutants ARGUED calls equivalent (each must survive)",
     )
+    ap.add_argument(
+        "-w", "--workers", type=int, default=1, help="mutants of one module run at once (own clones)"
+    )
     a = ap.parse_args()
     chosen = [m for m in MODULES if not a.modules or m in a.modules.split(",")]
     if shutil.which("cosmic-ray") is None:
         sys.exit('error: cosmic-ray is not installed: pip install -e ".[mutation]"')
     with ThreadPoolExecutor(max(1, a.jobs)) as pool:
-        results = list(pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s, a.argued_only), chosen))
+        results = list(
+            pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s, a.argued_only, a.workers), chosen)
+        )
     print("| module | mutants | equivalent | killed | survived | kill rate | target 90 % | minutes |")
     print("|---|---|---|---|---|---|---|---|")
     for r in results:

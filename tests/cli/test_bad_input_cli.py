@@ -195,7 +195,8 @@ def test_a_position_that_is_not_one(tmp_path: Path, coords) -> None:
 
 
 def test_the_swap_hint_only_where_a_swap_fits(tmp_path: Path) -> None:
-    for lon, lat, hint in [(LAT0, LON0, True), (90.5, 101.0, False), (90.0, 101.0, True)]:
+    # (45, 90.5): a latitude just past the pole, read swapped [45 E, 90.5 N -> lat 45, lon 90.5] fits
+    for lon, lat, hint in [(LAT0, LON0, True), (90.5, 101.0, False), (90.0, 101.0, True), (45.0, 90.5, True)]:
         doc = copy.deepcopy(GOOD)
         doc["features"][2]["geometry"]["coordinates"] = [lon, lat]
         field = tmp_path / "field.geojson"
@@ -223,6 +224,42 @@ def test_the_cuts_of_names_and_coordinates_and_which_degree_is_out(tmp_path: Pat
     doc["features"][2]["geometry"]["coordinates"] = [LON0, 90.5]
     field.write_text(json.dumps(doc))
     assert "latitude 90.5 outside [-90, 90]" in one_error(["validate", str(field)])
+    for lat in (89.5, 90.0, -90.0):  # a latitude in range near the pole: the longitude is the one out
+        doc["features"][2]["geometry"]["coordinates"] = [181.0, lat]
+        field.write_text(json.dumps(doc))
+        assert (
+            one_error(["validate", str(field)])
+            == "error: feature 2 ('B'): longitude 181.0 outside [-180, 180]"
+        )
+    coords = [LON0, float("nan"), 1.0] + [0.123456789] * 8  # more values than RFC 7946 needs: allowed
+    text = json.dumps(coords)  # '[101.5012, NaN, 1.0, 0.123456789, ...': 124 characters, cut at 80
+    assert len(text) > 81
+    doc["features"][2]["geometry"]["coordinates"] = coords
+    field.write_text(json.dumps(doc))
+    assert one_error(["validate", str(field)]) == (
+        f"error: feature 2 ('B'): non-finite coordinate {text[:80]} (NaN, infinite or too large)"
+    )
+
+
+def test_the_ends_of_the_degree_ranges_are_positions() -> None:
+    """RFC 7946: latitude in [-90, 90], longitude in [-180, 180], both ends included."""
+    from gcs_planner.field.geojson import parse_field
+
+    for lon, lat in [(180.0, 90.0), (-180.0, -90.0), (180.0, LAT0), (LON0, -90.0)]:
+        doc = copy.deepcopy(GOOD)
+        doc["features"][2]["geometry"]["coordinates"] = [lon, lat]
+        b = parse_field(json.dumps(doc)).checkpoints[1]
+        assert (b.name, b.lon, b.lat) == ("B", lon, lat)
+
+
+def test_a_duplicate_among_more_than_two_checkpoints(tmp_path: Path) -> None:
+    field = tmp_path / "field.geojson"
+    for spot, first in [((5, 5), "feature 1 ('A')"), ((8, 2), "feature 2 ('B')")]:
+        doc = copy.deepcopy(GOOD)
+        doc["features"].append(pt("checkpoint", *spot, "C"))
+        field.write_text(json.dumps(doc))
+        line = one_error(["validate", str(field)])
+        assert line == f"error: feature 4 ('C'): duplicate checkpoint: same position as {first}", line
 
 
 def test_the_start_altitude_is_read(tmp_path: Path) -> None:

@@ -209,6 +209,35 @@ def test_a_link_loss_is_timed_to_the_wall_clock(blackout_s: float) -> None:
     assert f"link back after {lost_s:.1f} s; monitoring resumed" in display.lines
 
 
+def test_a_link_loss_is_placed_on_the_watch_clock() -> None:
+    """A loss is (seconds from the start of the watch, seconds lost): one that begins 1.5 s into the
+    flight begins 1.5 s or more after the watch did, and no later than from just before the flight."""
+    v = FakeVehicle("ardupilot")
+    marks: dict[str, float] = {}
+
+    def lose() -> None:
+        marks["lost"] = time.monotonic()
+        v.connected.set(False)
+
+        def back() -> None:
+            v.connected.set(True)
+            asyncio.get_running_loop().call_later(0.2, v._touch_down)
+
+        asyncio.get_running_loop().call_later(0.3, back)
+
+    def drop(veh: FakeVehicle) -> bool:
+        if veh.in_air and "up" not in marks:
+            marks["up"] = time.monotonic()
+            asyncio.get_running_loop().call_later(1.5, lose)
+        return False
+
+    t0 = time.monotonic()
+    log, _ = fly(v, "rtl", interrupt=drop)
+    ((at_s, lost_s),) = log.outcome.link_losses
+    assert 1.5 <= at_s <= marks["lost"] - t0 + 0.05, (at_s, marks["lost"] - t0)
+    assert 0.3 - 0.05 < lost_s < 0.3 + 0.05, lost_s
+
+
 def test_a_loss_still_open_at_the_end_is_counted() -> None:
     v = FakeVehicle("px4")
     marks: dict[str, float] = {}
@@ -275,6 +304,24 @@ def test_another_mode_is_no_confirmation() -> None:
     assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode BRAKE)" in log.outcome.abort_detail
 
 
+def test_a_hold_shown_as_another_mode_is_no_confirmation() -> None:
+    """ArduCopter answers BRAKE but shows RTL (a failsafe of its own): only BRAKE, or GUIDED (which
+    holds position too), confirms a hold."""
+    v = FakeVehicle("ardupilot")
+    real = v.on_command
+
+    async def returns(command, p):
+        res = await real(command, p)
+        if command == 176 and v.in_air:
+            v.heartbeat.custom_mode = AP_RTL
+        return res
+
+    v.on_command = returns  # type: ignore[method-assign]
+    log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert log.outcome.abort_detail == "HOLD commanded (ACCEPTED), mode change NOT confirmed (mode RTL)"
+    assert not log.outcome.abort_confirmed
+
+
 def test_px4_showing_land_after_rtl_is_no_confirmation() -> None:
     v = FakeVehicle("px4")
     real = v.on_command
@@ -305,6 +352,24 @@ def test_an_ignored_hold_is_not_confirmed_and_the_command_is_tried_three_times()
     log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert len(tries) == 3
     assert log.outcome.abort_detail == "HOLD commanded (no ACK), mode change NOT confirmed (mode AUTO)"
+
+
+def test_the_landing_after_an_abort_is_seen_at_once() -> None:
+    """RTL after Ctrl-C: the tool sees the vehicle down and disarmed within a poll of 0.1 s and ends
+    (after its last 0.3 s of samples); it does not keep the operator waiting a second more."""
+    v = FakeVehicle("ardupilot")
+    real_down = v._touch_down
+    marks: dict[str, float] = {}
+
+    def down() -> None:
+        marks["down"] = time.monotonic()
+        real_down()
+
+    v._touch_down = down  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    ended_s = time.monotonic() - marks["down"]
+    assert log.outcome.abort_confirmed, log.outcome.abort_detail
+    assert ended_s < 0.3 + 0.1 + 0.3, ended_s
 
 
 def test_landed_means_on_the_ground_and_disarmed() -> None:

@@ -21,7 +21,8 @@ mutated spot, operator).
 session is split round-robin into N session files, each run by its own `cosmic-ray exec` in its own
 clone (cosmic-ray mutates the file in place, so two mutants never share a checkout), and the N
 results are read back as one. Worth it for guards that mostly wait (fly.py's tests wait on the fake
-vehicle: 39 s wall, 3 s CPU a run); CPU-bound guards gain little on 2 cores.
+vehicle: 39 s wall, 3 s CPU a run); CPU-bound guards gain little on 2 cores. `--lines 248,250`
+runs only the mutants that start on those lines of the module (a survivor run again after its test).
 """
 
 from __future__ import annotations
@@ -140,6 +141,8 @@ LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loo
 TIMEOUT = "a default timeout moved by a second changes only when a silent vehicle is given up; the tests "
 "drive every timeout through timeout_s"
 FLOAT_EDGE = "< / <= (or > / >=) differ only where a float distance equals the limit exactly"
+SWAP_HINT = "reached only out of range: a latitude within [-90, 90] means a longitude past 180, so "
+"`and abs(lon) <= 90` is false whatever the latitude test says at or below 90"
 ARGUED: dict[tuple[str, str, str], str] = {
     (SAFETY, "if dist[k] <= 0.0", "LtE_Eq"): "a distance is never negative: <= 0 and == 0 are one test",
     (SAFETY, "elif dist[k] < safety_margin_m - MARGIN_TOLERANCE_M", "Lt_LtE"): FLOAT_EDGE,
@@ -228,6 +231,11 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (BUILD, "current=int(seq == 0)", "Eq_LtE"): SEQ,
     (GEOJSON, "if len(pos) > 2", "Gt_NotEq"): "a position of fewer than 2 values was refused above: "
     "!= 2 is > 2",
+    (GEOJSON, "swapped = abs(lat) > 90", "Gt_NotEq"): SWAP_HINT,
+    (GEOJSON, "swapped = abs(lat) > 90", "Gt_GtE"): SWAP_HINT,
+    (GEOJSON, "swapped = abs(lat) > 90", "NumberReplacer"): SWAP_HINT + " (> 89; > 91 is killed by 90.5)",
+    (GEOJSON, "'...' + shown[0]", "NumberReplacer"): "the repr of a str opens and closes with the same "
+    "quote: shown[0] is shown[-1] (shown[1] is killed)",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "
@@ -313,11 +321,20 @@ def _mechanical(lines: list[str], spans, op: str, pos: tuple[int, int]) -> str |
     return _equivalent("", lines, spans, op, pos)
 
 
-def _prune(db: Path, module: str, lines: list[str], spans, res: Result, argued_only: bool) -> None:
+def _prune(
+    db: Path,
+    module: str,
+    lines: list[str],
+    spans,
+    res: Result,
+    argued_only: bool,
+    at: frozenset[int] = frozenset(),
+) -> None:
     """Take out of the session, before anything runs, the mutants equivalent by construction
     (counted as equivalent) and those outside the module's rooms (ONLY: not counted at all).
     Argued mutants do run: an argument holds only for a mutant the tests do not kill. With
-    `argued_only`, only the argued mutants run (to check that each argument is still needed)."""
+    `argued_only`, only the argued mutants run (to check that each argument is still needed); with
+    `at`, only the mutants starting on those lines (the others not counted)."""
     only = ONLY.get(module)
     con = sqlite3.connect(db)
     with con:
@@ -326,7 +343,7 @@ def _prune(db: Path, module: str, lines: list[str], spans, res: Result, argued_o
         ).fetchall()
         drop = []
         for job, op, row, col, definition in rows:
-            if only is not None and definition not in only:
+            if (only is not None and definition not in only) or (at and row not in at):
                 drop.append(job)
                 continue
             if argued_only:
@@ -366,7 +383,12 @@ def _split(db: Path, parts: int) -> list[Path]:
 
 
 def run_module(
-    module: str, tests: list[str], timeout_s: float, argued_only: bool = False, workers: int = 1
+    module: str,
+    tests: list[str],
+    timeout_s: float,
+    argued_only: bool = False,
+    workers: int = 1,
+    at: frozenset[int] = frozenset(),
 ) -> Result:
     t0 = time.perf_counter()
     res = Result(module)
@@ -396,7 +418,7 @@ def run_module(
         source = (clone / module).read_text()
         lines = source.splitlines()
         spans = _annotation_spans(source)
-        _prune(db, module, lines, spans, res, argued_only)
+        _prune(db, module, lines, spans, res, argued_only, at)
         parts = _split(db, workers) if workers > 1 else [db]
         clones = [clone]
         for k in range(1, len(parts)):  # one checkout per worker: a mutant is written into its clone
@@ -458,13 +480,15 @@ def main() -> None:
     ap.add_argument(
         "-w", "--workers", type=int, default=1, help="mutants of one module run at once (own clones)"
     )
+    ap.add_argument("--lines", default="", help="only the mutants starting on these lines (comma-separated)")
     a = ap.parse_args()
+    at = frozenset(int(n) for n in a.lines.split(",") if n.strip())
     chosen = [m for m in MODULES if not a.modules or m in a.modules.split(",")]
     if shutil.which("cosmic-ray") is None:
         sys.exit('error: cosmic-ray is not installed: pip install -e ".[mutation]"')
     with ThreadPoolExecutor(max(1, a.jobs)) as pool:
         results = list(
-            pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s, a.argued_only, a.workers), chosen)
+            pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s, a.argued_only, a.workers, at), chosen)
         )
     print("| module | mutants | equivalent | killed | survived | kill rate | target 90 % | minutes |")
     print("|---|---|---|---|---|---|---|---|")

@@ -209,6 +209,36 @@ def test_a_link_loss_is_timed_to_the_wall_clock(blackout_s: float) -> None:
     assert f"link back after {lost_s:.1f} s; monitoring resumed" in display.lines
 
 
+def test_two_link_losses_are_two_losses() -> None:
+    """The link back ends the loss: the next one is seen and timed on its own."""
+    v = FakeVehicle("px4")
+    marks: list[float] = []
+
+    def loss(then) -> None:
+        marks.append(time.monotonic())
+        v.connected.set(False)
+        asyncio.get_running_loop().call_later(0.4, back, then)
+
+    def back(then) -> None:
+        marks.append(time.monotonic())
+        v.connected.set(True)
+        then()
+
+    def drop(veh: FakeVehicle) -> bool:
+        if veh.in_air and not marks:
+            later = asyncio.get_running_loop().call_later
+            loss(lambda: later(0.3, loss, lambda: later(0.2, v._touch_down)))
+        return False
+
+    log, display = fly(v, "rtl", interrupt=drop)
+    assert len(marks) == 4, marks
+    (at1, lost1), (at2, lost2) = log.outcome.link_losses
+    for lost, (t_lost, t_back) in [(lost1, marks[0:2]), (lost2, marks[2:4])]:
+        assert abs(lost - (t_back - t_lost)) < 0.05, (lost, t_back - t_lost)
+    assert abs((at2 - at1) - (marks[2] - marks[0])) < 0.05, (at1, at2)
+    assert sum(line.startswith("LINK LOST") for line in display.lines) == 2
+
+
 def test_a_link_loss_is_placed_on_the_watch_clock() -> None:
     """A loss is (seconds from the start of the watch, seconds lost): one that begins 1.5 s into the
     flight begins 1.5 s or more after the watch did, and no later than from just before the flight."""
@@ -286,6 +316,24 @@ def test_an_abort_command_without_an_ack_is_sent_again() -> None:
     v.on_command = first_lost  # type: ignore[method-assign]
     log, _ = fly(v, "land", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert v.modes == [AP_GUIDED, AP_LAND] and log.outcome.abort_confirmed
+
+
+def test_a_temporarily_rejected_abort_command_is_sent_again() -> None:
+    """Any answer but ACCEPTED is tried again (up to three times): MAV_RESULT_TEMPORARILY_REJECTED
+    (1) is the vehicle asking for exactly that."""
+    v = FakeVehicle("px4")
+    real = v.on_command
+    rejected: list[int] = []
+
+    async def busy_once(command, p):
+        if command == 176 and v.in_air and not rejected:
+            rejected.append(1)
+            return 1  # TEMPORARILY_REJECTED, nothing changed
+        return await real(command, p)
+
+    v.on_command = busy_once  # type: ignore[method-assign]
+    log, _ = fly(v, "land", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert rejected and v.modes == [PX4_MISSION, PX4_LAND] and log.outcome.abort_confirmed
 
 
 def test_another_mode_is_no_confirmation() -> None:

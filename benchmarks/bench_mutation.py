@@ -236,6 +236,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (GEOJSON, "swapped = abs(lat) > 90", "NumberReplacer"): SWAP_HINT + " (> 89; > 91 is killed by 90.5)",
     (GEOJSON, "'...' + shown[0]", "NumberReplacer"): "the repr of a str opens and closes with the same "
     "quote: shown[0] is shown[-1] (shown[1] is killed)",
+    (GEOJSON, "if first is not cp", "IsNot_NotEq"): "two checkpoints of one name come from two features "
+    "(a MultiPoint's points differ by their .k suffix), so they are never equal: `!=` is `is not`",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "

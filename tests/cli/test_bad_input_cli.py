@@ -185,6 +185,15 @@ def test_a_bad_coverage_radius_names_its_feature(tmp_path: Path, radius, words: 
     assert words in line, line
 
 
+def test_any_positive_coverage_radius_is_one() -> None:
+    from gcs_planner.field.geojson import parse_field
+
+    for radius in (0.5, 1, 1e-3):  # positive: below a metre too
+        doc = copy.deepcopy(GOOD)
+        doc["features"][2]["properties"]["coverage_radius_m"] = radius
+        assert parse_field(json.dumps(doc)).checkpoints[1].coverage_radius_m == radius
+
+
 @pytest.mark.parametrize("coords", [5, "x", [1.0], [], {"lon": 1}, [LON0, "2.8"]])
 def test_a_position_that_is_not_one(tmp_path: Path, coords) -> None:
     doc = copy.deepcopy(GOOD)

@@ -240,6 +240,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "(a MultiPoint's points differ by their .k suffix), so they are never equal: `!=` is `is not`",
     (GEOJSON, "if len(checkpoints) < 2", "NumberReplacer"): "< 1: one checkpoint has no pair, so the "
     "search after the early return finds none (< 3 is killed by the duplicate pair)",
+    (FLY, "lost = now - since", "Sub_Mod"): "now % since is now - since for monotonic readings since <= "
+    "now < 2 since (a loss shorter than the clock's count when it began)",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "

@@ -173,8 +173,9 @@ def test_a_flight_to_the_end_is_completed() -> None:
             asyncio.get_running_loop().call_later(0.3, veh_land)
 
     v.on_state = None
-    log, _ = fly(v, "rtl", interrupt=lambda veh: land_later(veh) or False)
+    log, display = fly(v, "rtl", interrupt=lambda veh: land_later(veh) or False)
     assert log.outcome.completed and log.outcome.aborted is None
+    assert log.outcome.link_losses == [] and not any("LINK" in line for line in display.lines)
     assert v.modes == [PX4_MISSION]
 
 
@@ -370,6 +371,23 @@ def test_a_hold_shown_as_another_mode_is_no_confirmation() -> None:
     assert not log.outcome.abort_confirmed
 
 
+def test_a_hold_shown_as_guided_is_confirmed() -> None:
+    """ArduCopter answers BRAKE and stays in GUIDED, which holds position too: the hold is confirmed."""
+    v = FakeVehicle("ardupilot")
+    real = v.on_command
+
+    async def guided(command, p):
+        res = await real(command, p)
+        if command == 176 and v.in_air:
+            v.heartbeat.custom_mode = AP_GUIDED
+        return res
+
+    v.on_command = guided  # type: ignore[method-assign]
+    log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert log.outcome.abort_confirmed
+    assert log.outcome.abort_detail == "HOLD commanded and confirmed (mode GUIDED)"
+
+
 def test_px4_showing_land_after_rtl_is_no_confirmation() -> None:
     v = FakeVehicle("px4")
     real = v.on_command
@@ -420,6 +438,23 @@ def test_the_landing_after_an_abort_is_seen_at_once() -> None:
     assert ended_s < 0.3 + 0.1 + 0.3, ended_s
 
 
+def test_the_wait_for_the_landing_does_not_spin() -> None:
+    """The wait polls every 0.1 s: the three seconds the vehicle takes to land after RTL cost the
+    tool a small part of a core (a spinning wait takes all it can get)."""
+    v = FakeVehicle("ardupilot", land_after_s=3.0)
+    marks: dict[str, float] = {}
+
+    def abort_at(veh: FakeVehicle) -> bool:
+        if veh.in_air and "cpu" not in marks:
+            marks["cpu"] = time.process_time()
+        return veh.in_air
+
+    log, _ = fly(v, "rtl", interrupt=abort_at, delay_s=0.5)
+    cpu_s = time.process_time() - marks["cpu"]
+    assert log.outcome.abort_confirmed, log.outcome.abort_detail
+    assert cpu_s < 1.0, cpu_s
+
+
 def test_landed_means_on_the_ground_and_disarmed() -> None:
     """Disarmed but still in the air is not landed; on the ground but armed is not done yet."""
     v = FakeVehicle("px4")
@@ -442,3 +477,14 @@ def test_landed_means_on_the_ground_and_disarmed() -> None:
     v._touch_down = land_then_disarm  # type: ignore[method-assign]
     log, _ = fly(v, "land", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert log.outcome.abort_confirmed and log.outcome.disarmed
+
+    v = FakeVehicle("ardupilot")
+
+    def disarm_unknown() -> None:  # disarmed, the landed state no longer known: not landed either
+        v.landed.set(SimpleNamespace(name="UNKNOWN"))
+        v._set_armed(False)
+
+    v._touch_down = disarm_unknown  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5, abort_timeout_s=1.0)
+    assert log.outcome.abort_detail.endswith("; NOT yet landed (stopped watching)")
+    assert not log.outcome.abort_confirmed

@@ -138,11 +138,15 @@ SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
 LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
-TIMEOUT = "a default timeout moved by a second changes only when a silent vehicle is given up; the tests "
-"drive every timeout through timeout_s"
+TIMEOUT = (
+    "a default timeout moved by a second changes only when a silent vehicle is given up; the tests "
+    "drive every timeout through timeout_s"
+)
 FLOAT_EDGE = "< / <= (or > / >=) differ only where a float distance equals the limit exactly"
-SWAP_HINT = "reached only out of range: a latitude within [-90, 90] means a longitude past 180, so "
-"`and abs(lon) <= 90` is false whatever the latitude test says at or below 90"
+SWAP_HINT = (
+    "reached only out of range: a latitude within [-90, 90] means a longitude past 180, so "
+    "`and abs(lon) <= 90` is false whatever the latitude test says at or below 90"
+)
 ARGUED: dict[tuple[str, str, str], str] = {
     (SAFETY, "if dist[k] <= 0.0", "LtE_Eq"): "a distance is never negative: <= 0 and == 0 are one test",
     (SAFETY, "elif dist[k] < safety_margin_m - MARGIN_TOLERANCE_M", "Lt_LtE"): FLOAT_EDGE,
@@ -242,6 +246,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "search after the early return finds none (< 3 is killed by the duplicate pair)",
     (FLY, "lost = now - since", "Sub_Mod"): "now % since is now - since for monotonic readings since <= "
     "now < 2 since (a loss shorter than the clock's count when it began)",
+    (FLY, ") & 0xFF, (", "NumberReplacer"): "& 254 differs from & 255 on odd main modes only: 5 & 254 "
+    "is AUTO's 4, but PX4 reports ACRO (5) with sub mode 0, never an abort sub mode (3, 5, 6)",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "

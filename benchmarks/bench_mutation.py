@@ -1,6 +1,6 @@
 """Mutation testing of the rooms that keep a drone out of a tree: kill rate per module.
 
-    pip install -e ".[mutation]" && python benchmarks/bench_mutation.py [--modules a,b] [-j 2]
+    pip install -e ".[mutation]" && python benchmarks/bench_mutation.py [--modules a,b] [-j 2] [-w 4]
 
 Each module is mutated by cosmic-ray in a fresh clone of HEAD (the working tree is never
 touched), and every mutant runs the tests that guard that module. A mutant the tests do not kill
@@ -16,6 +16,13 @@ Equivalent by construction (recognised from the source, not from the outcome):
 - `@dataclass(frozen=True)` -> `frozen=False` (nothing assigns to those objects).
 Further equivalent mutants are argued one by one in ARGUED (module, a piece of source holding the
 mutated spot, operator).
+
+`-j` mutates modules side by side; `-w N` (`--workers`) runs N mutants of each module at once: the
+session is split round-robin into N session files, each run by its own `cosmic-ray exec` in its own
+clone (cosmic-ray mutates the file in place, so two mutants never share a checkout), and the N
+results are read back as one. Worth it for guards that mostly wait (fly.py's tests wait on the fake
+vehicle: 39 s wall, 3 s CPU a run); CPU-bound guards gain little on 2 cores. `--lines 248,250`
+runs only the mutants that start on those lines of the module (a survivor run again after its test).
 """
 
 from __future__ import annotations
@@ -134,9 +141,15 @@ SEQ = "a seq from enumerate is never negative: <= 0 is == 0"
 MOD_T0 = "x - t0 equals x % t0 for monotonic readings t0 <= x < 2 t0 (t0: when the watch began)"
 ONLY_AP = "of the two dialects only 'ardupilot' is <= 'ardupilot' ('px4' sorts after it)"
 LAST_TRY = "the last try raises (attempt == attempts): a larger bound of the loop is never reached"
-TIMEOUT = "a default timeout moved by a second changes only when a silent vehicle is given up; the tests "
-"drive every timeout through timeout_s"
+TIMEOUT = (
+    "a default timeout moved by a second changes only when a silent vehicle is given up; the tests "
+    "drive every timeout through timeout_s"
+)
 FLOAT_EDGE = "< / <= (or > / >=) differ only where a float distance equals the limit exactly"
+SWAP_HINT = (
+    "reached only out of range: a latitude within [-90, 90] means a longitude past 180, so "
+    "`and abs(lon) <= 90` is false whatever the latitude test says at or below 90"
+)
 ARGUED: dict[tuple[str, str, str], str] = {
     (SAFETY, "if dist[k] <= 0.0", "LtE_Eq"): "a distance is never negative: <= 0 and == 0 are one test",
     (SAFETY, "elif dist[k] < safety_margin_m - MARGIN_TOLERANCE_M", "Lt_LtE"): FLOAT_EDGE,
@@ -225,6 +238,19 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (BUILD, "current=int(seq == 0)", "Eq_LtE"): SEQ,
     (GEOJSON, "if len(pos) > 2", "Gt_NotEq"): "a position of fewer than 2 values was refused above: "
     "!= 2 is > 2",
+    (GEOJSON, "swapped = abs(lat) > 90", "Gt_NotEq"): SWAP_HINT,
+    (GEOJSON, "swapped = abs(lat) > 90", "Gt_GtE"): SWAP_HINT,
+    (GEOJSON, "swapped = abs(lat) > 90", "NumberReplacer"): SWAP_HINT + " (> 89; > 91 is killed by 90.5)",
+    (GEOJSON, "'...' + shown[0]", "NumberReplacer"): "the repr of a str opens and closes with the same "
+    "quote: shown[0] is shown[-1] (shown[1] is killed)",
+    (GEOJSON, "if first is not cp", "IsNot_NotEq"): "two checkpoints of one name come from two features "
+    "(a MultiPoint's points differ by their .k suffix), so they are never equal: `!=` is `is not`",
+    (GEOJSON, "if len(checkpoints) < 2", "NumberReplacer"): "< 1: one checkpoint has no pair, so the "
+    "search after the early return finds none (< 3 is killed by the duplicate pair)",
+    (FLY, "lost = now - since", "Sub_Mod"): "now % since is now - since for monotonic readings since <= "
+    "now < 2 since (a loss shorter than the clock's count when it began)",
+    (FLY, ") & 0xFF, (", "NumberReplacer"): "& 254 differs from & 255 on odd main modes only: 5 & 254 "
+    "is AUTO's 4, but PX4 reports ACRO (5) with sub mode 0, never an abort sub mode (3, 5, 6)",
     (FLY, "res = -1", ""): "the value before a loop that always runs (range(3)) is never read",
     (STORED, 'w["seq"] == 0', "Eq_LtE"): "a seq is never negative: <= 0 is == 0",
     (STORED, 'w["mission_type"] == MISSION_TYPE_MISSION and', "Eq_LtE"): "mission types are 0, 1, 2: "
@@ -310,11 +336,20 @@ def _mechanical(lines: list[str], spans, op: str, pos: tuple[int, int]) -> str |
     return _equivalent("", lines, spans, op, pos)
 
 
-def _prune(db: Path, module: str, lines: list[str], spans, res: Result, argued_only: bool) -> None:
+def _prune(
+    db: Path,
+    module: str,
+    lines: list[str],
+    spans,
+    res: Result,
+    argued_only: bool,
+    at: frozenset[int] = frozenset(),
+) -> None:
     """Take out of the session, before anything runs, the mutants equivalent by construction
     (counted as equivalent) and those outside the module's rooms (ONLY: not counted at all).
     Argued mutants do run: an argument holds only for a mutant the tests do not kill. With
-    `argued_only`, only the argued mutants run (to check that each argument is still needed)."""
+    `argued_only`, only the argued mutants run (to check that each argument is still needed); with
+    `at`, only the mutants starting on those lines (the others not counted)."""
     only = ONLY.get(module)
     con = sqlite3.connect(db)
     with con:
@@ -323,7 +358,7 @@ def _prune(db: Path, module: str, lines: list[str], spans, res: Result, argued_o
         ).fetchall()
         drop = []
         for job, op, row, col, definition in rows:
-            if only is not None and definition not in only:
+            if (only is not None and definition not in only) or (at and row not in at):
                 drop.append(job)
                 continue
             if argued_only:
@@ -342,7 +377,34 @@ def _prune(db: Path, module: str, lines: list[str], spans, res: Result, argued_o
     con.close()
 
 
-def run_module(module: str, tests: list[str], timeout_s: float, argued_only: bool = False) -> Result:
+def _split(db: Path, parts: int) -> list[Path]:
+    """The session's pending work items dealt round-robin into `parts` session files."""
+    con = sqlite3.connect(db)
+    jobs = [j for (j,) in con.execute("select job_id from work_items order by job_id")]
+    con.close()
+    out = []
+    for k in range(parts):
+        part = db.with_name(f"{db.stem}-{k}{db.suffix}")
+        shutil.copyfile(db, part)
+        con = sqlite3.connect(part)
+        with con:
+            for i, job in enumerate(jobs):
+                if i % parts != k:
+                    con.execute("delete from mutation_specs where job_id = ?", (job,))
+                    con.execute("delete from work_items where job_id = ?", (job,))
+        con.close()
+        out.append(part)
+    return out
+
+
+def run_module(
+    module: str,
+    tests: list[str],
+    timeout_s: float,
+    argued_only: bool = False,
+    workers: int = 1,
+    at: frozenset[int] = frozenset(),
+) -> Result:
     t0 = time.perf_counter()
     res = Result(module)
     with tempfile.TemporaryDirectory(prefix="mutation-") as tmp:
@@ -371,10 +433,28 @@ def run_module(module: str, tests: list[str], timeout_s: float, argued_only: boo
         source = (clone / module).read_text()
         lines = source.splitlines()
         spans = _annotation_spans(source)
-        _prune(db, module, lines, spans, res, argued_only)
-        subprocess.run([cr, "exec", str(cfg), str(db)], cwd=clone, check=True, capture_output=True)
-        dump = subprocess.run([cr, "dump", str(db)], cwd=clone, check=True, capture_output=True, text=True)
-        for row in dump.stdout.splitlines():
+        _prune(db, module, lines, spans, res, argued_only, at)
+        parts = _split(db, workers) if workers > 1 else [db]
+        clones = [clone]
+        for k in range(1, len(parts)):  # one checkout per worker: a mutant is written into its clone
+            clones.append(Path(tmp) / f"repo-{k}")
+            subprocess.run(["git", "clone", "-q", str(clone), str(clones[-1])], check=True)
+        with ThreadPoolExecutor(len(parts)) as pool:
+            list(
+                pool.map(
+                    lambda pc: subprocess.run(
+                        [cr, "exec", str(cfg), str(pc[0])], cwd=pc[1], check=True, capture_output=True
+                    ),
+                    zip(parts, clones, strict=True),
+                )
+            )
+        dumped = []
+        for part in parts:
+            dump = subprocess.run(
+                [cr, "dump", str(part)], cwd=clone, check=True, capture_output=True, text=True
+            )
+            dumped.extend(dump.stdout.splitlines())
+        for row in dumped:
             job, outcome = json.loads(row)
             if not outcome:
                 continue
@@ -412,12 +492,19 @@ def main() -> None:
         action="store_true",
         help="run only the mutants ARGUED calls equivalent (each must survive)",
     )
+    ap.add_argument(
+        "-w", "--workers", type=int, default=1, help="mutants of one module run at once (own clones)"
+    )
+    ap.add_argument("--lines", default="", help="only the mutants starting on these lines (comma-separated)")
     a = ap.parse_args()
+    at = frozenset(int(n) for n in a.lines.split(",") if n.strip())
     chosen = [m for m in MODULES if not a.modules or m in a.modules.split(",")]
     if shutil.which("cosmic-ray") is None:
         sys.exit('error: cosmic-ray is not installed: pip install -e ".[mutation]"')
     with ThreadPoolExecutor(max(1, a.jobs)) as pool:
-        results = list(pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s, a.argued_only), chosen))
+        results = list(
+            pool.map(lambda m: run_module(m, MODULES[m], a.timeout_s, a.argued_only, a.workers, at), chosen)
+        )
     print("| module | mutants | equivalent | killed | survived | kill rate | target 90 % | minutes |")
     print("|---|---|---|---|---|---|---|---|")
     for r in results:

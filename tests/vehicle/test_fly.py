@@ -173,8 +173,9 @@ def test_a_flight_to_the_end_is_completed() -> None:
             asyncio.get_running_loop().call_later(0.3, veh_land)
 
     v.on_state = None
-    log, _ = fly(v, "rtl", interrupt=lambda veh: land_later(veh) or False)
+    log, display = fly(v, "rtl", interrupt=lambda veh: land_later(veh) or False)
     assert log.outcome.completed and log.outcome.aborted is None
+    assert log.outcome.link_losses == [] and not any("LINK" in line for line in display.lines)
     assert v.modes == [PX4_MISSION]
 
 
@@ -207,6 +208,65 @@ def test_a_link_loss_is_timed_to_the_wall_clock(blackout_s: float) -> None:
     assert at_s >= 0
     assert any(line.startswith("LINK LOST") for line in display.lines)
     assert f"link back after {lost_s:.1f} s; monitoring resumed" in display.lines
+
+
+def test_two_link_losses_are_two_losses() -> None:
+    """The link back ends the loss: the next one is seen and timed on its own."""
+    v = FakeVehicle("px4")
+    marks: list[float] = []
+
+    def loss(then) -> None:
+        marks.append(time.monotonic())
+        v.connected.set(False)
+        asyncio.get_running_loop().call_later(0.4, back, then)
+
+    def back(then) -> None:
+        marks.append(time.monotonic())
+        v.connected.set(True)
+        then()
+
+    def drop(veh: FakeVehicle) -> bool:
+        if veh.in_air and not marks:
+            later = asyncio.get_running_loop().call_later
+            loss(lambda: later(0.3, loss, lambda: later(0.2, v._touch_down)))
+        return False
+
+    log, display = fly(v, "rtl", interrupt=drop)
+    assert len(marks) == 4, marks
+    (at1, lost1), (at2, lost2) = log.outcome.link_losses
+    for lost, (t_lost, t_back) in [(lost1, marks[0:2]), (lost2, marks[2:4])]:
+        assert abs(lost - (t_back - t_lost)) < 0.05, (lost, t_back - t_lost)
+    assert abs((at2 - at1) - (marks[2] - marks[0])) < 0.05, (at1, at2)
+    assert sum(line.startswith("LINK LOST") for line in display.lines) == 2
+
+
+def test_a_link_loss_is_placed_on_the_watch_clock() -> None:
+    """A loss is (seconds from the start of the watch, seconds lost): one that begins 1.5 s into the
+    flight begins 1.5 s or more after the watch did, and no later than from just before the flight."""
+    v = FakeVehicle("ardupilot")
+    marks: dict[str, float] = {}
+
+    def lose() -> None:
+        marks["lost"] = time.monotonic()
+        v.connected.set(False)
+
+        def back() -> None:
+            v.connected.set(True)
+            asyncio.get_running_loop().call_later(0.2, v._touch_down)
+
+        asyncio.get_running_loop().call_later(0.3, back)
+
+    def drop(veh: FakeVehicle) -> bool:
+        if veh.in_air and "up" not in marks:
+            marks["up"] = time.monotonic()
+            asyncio.get_running_loop().call_later(1.5, lose)
+        return False
+
+    t0 = time.monotonic()
+    log, _ = fly(v, "rtl", interrupt=drop)
+    ((at_s, lost_s),) = log.outcome.link_losses
+    assert 1.5 <= at_s <= marks["lost"] - t0 + 0.05, (at_s, marks["lost"] - t0)
+    assert 0.3 - 0.05 < lost_s < 0.3 + 0.05, lost_s
 
 
 def test_a_loss_still_open_at_the_end_is_counted() -> None:
@@ -259,6 +319,24 @@ def test_an_abort_command_without_an_ack_is_sent_again() -> None:
     assert v.modes == [AP_GUIDED, AP_LAND] and log.outcome.abort_confirmed
 
 
+def test_a_temporarily_rejected_abort_command_is_sent_again() -> None:
+    """Any answer but ACCEPTED is tried again (up to three times): MAV_RESULT_TEMPORARILY_REJECTED
+    (1) is the vehicle asking for exactly that."""
+    v = FakeVehicle("px4")
+    real = v.on_command
+    rejected: list[int] = []
+
+    async def busy_once(command, p):
+        if command == 176 and v.in_air and not rejected:
+            rejected.append(1)
+            return 1  # TEMPORARILY_REJECTED, nothing changed
+        return await real(command, p)
+
+    v.on_command = busy_once  # type: ignore[method-assign]
+    log, _ = fly(v, "land", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert rejected and v.modes == [PX4_MISSION, PX4_LAND] and log.outcome.abort_confirmed
+
+
 def test_another_mode_is_no_confirmation() -> None:
     """ArduCopter answers RTL but shows BRAKE (say, a failsafe of its own): not confirmed."""
     v = FakeVehicle("ardupilot")
@@ -273,6 +351,41 @@ def test_another_mode_is_no_confirmation() -> None:
     v.on_command = brakes  # type: ignore[method-assign]
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode BRAKE)" in log.outcome.abort_detail
+
+
+def test_a_hold_shown_as_another_mode_is_no_confirmation() -> None:
+    """ArduCopter answers BRAKE but shows RTL (a failsafe of its own): only BRAKE, or GUIDED (which
+    holds position too), confirms a hold."""
+    v = FakeVehicle("ardupilot")
+    real = v.on_command
+
+    async def returns(command, p):
+        res = await real(command, p)
+        if command == 176 and v.in_air:
+            v.heartbeat.custom_mode = AP_RTL
+        return res
+
+    v.on_command = returns  # type: ignore[method-assign]
+    log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert log.outcome.abort_detail == "HOLD commanded (ACCEPTED), mode change NOT confirmed (mode RTL)"
+    assert not log.outcome.abort_confirmed
+
+
+def test_a_hold_shown_as_guided_is_confirmed() -> None:
+    """ArduCopter answers BRAKE and stays in GUIDED, which holds position too: the hold is confirmed."""
+    v = FakeVehicle("ardupilot")
+    real = v.on_command
+
+    async def guided(command, p):
+        res = await real(command, p)
+        if command == 176 and v.in_air:
+            v.heartbeat.custom_mode = AP_GUIDED
+        return res
+
+    v.on_command = guided  # type: ignore[method-assign]
+    log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    assert log.outcome.abort_confirmed
+    assert log.outcome.abort_detail == "HOLD commanded and confirmed (mode GUIDED)"
 
 
 def test_px4_showing_land_after_rtl_is_no_confirmation() -> None:
@@ -307,6 +420,41 @@ def test_an_ignored_hold_is_not_confirmed_and_the_command_is_tried_three_times()
     assert log.outcome.abort_detail == "HOLD commanded (no ACK), mode change NOT confirmed (mode AUTO)"
 
 
+def test_the_landing_after_an_abort_is_seen_at_once() -> None:
+    """RTL after Ctrl-C: the tool sees the vehicle down and disarmed within a poll of 0.1 s and ends
+    (after its last 0.3 s of samples); it does not keep the operator waiting a second more."""
+    v = FakeVehicle("ardupilot")
+    real_down = v._touch_down
+    marks: dict[str, float] = {}
+
+    def down() -> None:
+        marks["down"] = time.monotonic()
+        real_down()
+
+    v._touch_down = down  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
+    ended_s = time.monotonic() - marks["down"]
+    assert log.outcome.abort_confirmed, log.outcome.abort_detail
+    assert ended_s < 0.3 + 0.1 + 0.3, ended_s
+
+
+def test_the_wait_for_the_landing_does_not_spin() -> None:
+    """The wait polls every 0.1 s: the three seconds the vehicle takes to land after RTL cost the
+    tool a small part of a core (a spinning wait takes all it can get)."""
+    v = FakeVehicle("ardupilot", land_after_s=3.0)
+    marks: dict[str, float] = {}
+
+    def abort_at(veh: FakeVehicle) -> bool:
+        if veh.in_air and "cpu" not in marks:
+            marks["cpu"] = time.process_time()
+        return veh.in_air
+
+    log, _ = fly(v, "rtl", interrupt=abort_at, delay_s=0.5)
+    cpu_s = time.process_time() - marks["cpu"]
+    assert log.outcome.abort_confirmed, log.outcome.abort_detail
+    assert cpu_s < 1.0, cpu_s
+
+
 def test_landed_means_on_the_ground_and_disarmed() -> None:
     """Disarmed but still in the air is not landed; on the ground but armed is not done yet."""
     v = FakeVehicle("px4")
@@ -329,3 +477,14 @@ def test_landed_means_on_the_ground_and_disarmed() -> None:
     v._touch_down = land_then_disarm  # type: ignore[method-assign]
     log, _ = fly(v, "land", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert log.outcome.abort_confirmed and log.outcome.disarmed
+
+    v = FakeVehicle("ardupilot")
+
+    def disarm_unknown() -> None:  # disarmed, the landed state no longer known: not landed either
+        v.landed.set(SimpleNamespace(name="UNKNOWN"))
+        v._set_armed(False)
+
+    v._touch_down = disarm_unknown  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5, abort_timeout_s=1.0)
+    assert log.outcome.abort_detail.endswith("; NOT yet landed (stopped watching)")
+    assert not log.outcome.abort_confirmed

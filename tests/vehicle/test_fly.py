@@ -422,7 +422,9 @@ def test_an_ignored_hold_is_not_confirmed_and_the_command_is_tried_three_times()
 
 def test_the_landing_after_an_abort_is_seen_at_once() -> None:
     """RTL after Ctrl-C: the tool sees the vehicle down and disarmed within a poll of 0.1 s and ends
-    (after its last 0.3 s of samples); it does not keep the operator waiting a second more."""
+    (after its last 0.3 s of samples); it does not keep the operator waiting a second more. The
+    bound leaves 0.45 s for a loaded machine's scheduling; a poll of 1.1 s ended 1.10 s after the
+    touchdown (3 runs of 3)."""
     v = FakeVehicle("ardupilot")
     real_down = v._touch_down
     marks: dict[str, float] = {}
@@ -435,7 +437,7 @@ def test_the_landing_after_an_abort_is_seen_at_once() -> None:
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     ended_s = time.monotonic() - marks["down"]
     assert log.outcome.abort_confirmed, log.outcome.abort_detail
-    assert ended_s < 0.3 + 0.1 + 0.3, ended_s
+    assert ended_s < 0.3 + 0.1 + 0.45, ended_s
 
 
 def test_the_wait_for_the_landing_does_not_spin() -> None:

@@ -20,6 +20,7 @@ from mavsdk.asyncio.plugins.telemetry import LandedState, TelemetryAsync
 from ports import claim_tcp_port, claim_udp_port
 from sitl_testkit import HOME, offset
 
+from gcs_planner.vehicle.transfer import STEP_ATTEMPTS
 from sitl import SimConfig, SimVehicle
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -205,31 +206,32 @@ def test_mavsdk_full_mission(ardupilot: bool):
 
 def test_mavsdk_upload_survives_20pct_loss():
     """MAVSDK's own transfers against the simulator at 20 % loss both ways. A transfer MAVSDK gives
-    up on (its retries exhausted: TIMEOUT, PROTOCOL_ERROR, BUSY) is started again once, as a ground
-    station does (gcs_planner.vehicle.transfer retries each step up to 4 times): at this loss a
-    single MAVSDK transfer fails now and then, and the simulator must recover for the next one."""
+    up on (its retries exhausted: TIMEOUT, PROTOCOL_ERROR, BUSY) is started again, up to
+    STEP_ATTEMPTS tries in all as gcs_planner.vehicle.transfer does: at this loss a single MAVSDK
+    transfer fails now and then (two in a row once in a loaded CI run), and the simulator must
+    recover for the next one."""
     v, url = udp_vehicle(loss_pct=20, seed=7)
 
-    async def twice(make):
-        try:
-            return await make()
-        except MissionRawError as exc:
-            transient = (MissionRawResult.TIMEOUT, MissionRawResult.PROTOCOL_ERROR, MissionRawResult.BUSY)
-            assert exc.result in transient, exc
-            return await make()
+    async def retried(make):
+        transient = (MissionRawResult.TIMEOUT, MissionRawResult.PROTOCOL_ERROR, MissionRawResult.BUSY)
+        for attempt in range(1, STEP_ATTEMPTS + 1):
+            try:
+                return await make()
+            except MissionRawError as exc:
+                assert exc.result in transient and attempt < STEP_ATTEMPTS, exc
 
     async def scenario() -> None:
         async with mavsdk_session(url) as d:
             assert d is not None
             items = plan(False) + [_item(i, 16, *offset(5.0 * i, 0), 10) for i in range(4, 10)]
-            await twice(lambda: d.mission.upload_mission(items))
-            got = await twice(d.mission.download_mission)
+            await retried(lambda: d.mission.upload_mission(items))
+            got = await retried(d.mission.download_mission)
             assert len(got) == len(items)
 
     try:
         run(scenario())
         assert v.link.stats.dropped_in > 0 and v.link.stats.dropped_out > 0
-        assert v.missions.uploads_completed in (1, 2)
+        assert 1 <= v.missions.uploads_completed <= STEP_ATTEMPTS
     finally:
         v.stop()
 

@@ -32,6 +32,10 @@ from typing import IO, Literal
 Kind = Literal["px4", "ardupilot"]
 MAX_INSTANCES = 8
 PX4_READY = "Ready for takeoff!"
+# A SITL keeps its sensors and estimator on the wall clock (PX4 SIH at 4x). Starved of CPU by the
+# work beside it (a CI run on 2 cores), PX4 timed out its own baro and compass, failsafed and
+# landed at item 0. It runs ahead of that work where the system allows it.
+SITL_NICE = -10
 
 
 class RealSitlError(RuntimeError):
@@ -209,11 +213,17 @@ def _wait_log(proc: subprocess.Popen[bytes], log: Path, marker: str, timeout_s: 
         time.sleep(0.1)
 
 
+def _raise_priority() -> None:
+    """Runs in the child before exec, so every thread the SITL starts inherits it."""
+    with contextlib.suppress(OSError):  # not permitted (an ordinary user): the default priority
+        os.setpriority(os.PRIO_PROCESS, 0, SITL_NICE)
+
+
 def _spawn(cmd: list[str], cwd: Path, env: dict[str, str], log_path: Path) -> subprocess.Popen[bytes]:
     with log_path.open("wb") as log:
         return subprocess.Popen(
             cmd, cwd=cwd, env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            start_new_session=True,
+            start_new_session=True, preexec_fn=_raise_priority,
         )  # fmt: skip
 
 

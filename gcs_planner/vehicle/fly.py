@@ -42,6 +42,7 @@ MAV_CMD_MISSION_START = 300
 # a pilot-throttle mode that descends with the sticks centred at minimum throttle (measured).
 ABORT_MODES = {"rtl": ((4, 5), 6), "land": ((4, 6), 9), "hold": ((4, 3), 17)}
 ARMED_SHOWN_S = 3.0  # wall s for the heartbeat to show an accepted arm (sent at 1 Hz)
+ALARM_SEVERITIES = ("CRITICAL", "ALERT", "EMERGENCY")  # MAVSDK StatusTextType names
 ARM_WORDS = ("arm", "prearm", "preflight", "denied", "fail", "not ready")
 
 
@@ -146,8 +147,8 @@ class _Watch:
         async for pr in self.v.mission.subscribe_mission_progress():
             o = self.log.outcome
             if pr.current > o.max_progress[0]:
-                o.max_progress = (pr.current, pr.total)
                 o.progress_changes.append((self.now_s(), pr.current))
+            o.max_progress = (max(pr.current, o.max_progress[0]), pr.total)
             # after the end ArduCopter points back at item 0 (RTL) or 1 (LAND): keep the last one
             self.s.current_item, self.s.total_items = max(pr.current, o.max_progress[0]), pr.total
 
@@ -195,6 +196,20 @@ class _Watch:
         if not self.s.connected and self.s.lost_since is not None:
             now = time.monotonic()
             self.log.outcome.link_losses.append((self.s.lost_since - self.t0, now - self.s.lost_since))
+
+    def mission_ended(self) -> bool:
+        """The autopilot reported its mission run to the end: a landing before that is a failsafe's or
+        the pilot's, not the mission's, however gently it touched down."""
+        current, total = self.log.outcome.max_progress
+        return total > 0 and current >= total
+
+    def landed_early(self) -> str:
+        current, total = self.log.outcome.max_progress
+        where = f"at mission item {current} of {total}" if total else "with no mission progress reported"
+        alarms = [t.strip() for t in self.log.outcome.statustext if t.split(":", 1)[0] in ALARM_SEVERITIES]
+        failsafes = [t for t in alarms if "failsafe" in t.lower()]
+        why = f"; the vehicle said '{(failsafes or alarms)[-1]}'" if alarms else ""
+        return f"the vehicle landed {where}, before its mission ended{why}"
 
     def mode(self) -> str:
         return mode_name(self.v.autopilot, self.v.heartbeat.custom_mode)
@@ -430,7 +445,11 @@ async def _fly(
             status.mode = w.mode()
             display.update()
             if w.in_air_seen and not w.armed and w.landed_state in ("ON_GROUND", "UNKNOWN"):
-                o.completed = True
+                # the last progress report may trail the disarm by a message or two
+                o.completed = await _wait(w.mission_ended, 1.0)
+                if not o.completed:
+                    o.reason = w.landed_early()
+                    display.event(o.reason)
                 break
             if stop.is_set():
                 o.reason = "interrupted (Ctrl-C)"

@@ -344,7 +344,23 @@ async def launch(
     )
     if code == 4:
         echo(f"error: flight not completed: {report['reason'] or 'vehicle did not land and disarm'}")
+    elif code == 0 and (missed := missed_note(report)):
+        code = 4  # the mission ended, but a checkpoint's photo was not taken where it was planned
+        echo(f"error: {missed}")
     return UploadResult(code, prep.verification, report, out_dir, log.track)
+
+
+def missed_note(report: dict[str, Any], shown: int = 3) -> str:
+    """One line naming the checkpoints the track never came within the radius of ('' if none);
+    'unverified' ones (passed in a link loss) are not counted: nothing says they were missed."""
+    missed = [c for c in report["checkpoints"] if c["status"] == "missed"]
+    if not missed:
+        return ""
+    named = ", ".join(
+        f"{c['name']} (closest {c['closest_m']} m > {c['acceptance_radius_m']} m)" for c in missed[:shown]
+    )
+    more = f" and {len(missed) - shown} more" if len(missed) > shown else ""
+    return f"flight completed, but {len(missed)} checkpoint(s) missed by the flown track: {named}{more}"
 
 
 def _airborne_s(track: list[Any]) -> float:

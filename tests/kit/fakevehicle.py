@@ -274,9 +274,28 @@ class FakeVehicle:
 
         asyncio.get_running_loop().call_later(0.1, up)
 
+    def finish_mission(self) -> None:
+        """The last item done (MISSION_CURRENT at the item count), then the landing it ends with."""
+        self.progress.set(SimpleNamespace(current=self.progress.value.total, total=self.progress.value.total))
+        self._touch_down()
+
     def _touch_down(self) -> None:
         self.in_air = False
         self.t_s += 1.0
         self.position.set(self._position(0.0))
         self.landed.set(SimpleNamespace(name="ON_GROUND"))
         self._set_armed(False)
+
+
+def shows_after_a_mode_command(v: FakeVehicle, mode: int) -> None:
+    """Whatever mode it is commanded in the air, the vehicle answers as before and then shows
+    `mode` (a vehicle that does not change, or a failsafe of its own taking over)."""
+    real = v.on_command
+
+    async def showing(command: int, p: list[float]) -> int:
+        res = await real(command, p)
+        if command == MAV_CMD_DO_SET_MODE and v.in_air:
+            v.heartbeat.custom_mode = mode
+        return res
+
+    v.on_command = showing  # type: ignore[method-assign]

@@ -10,6 +10,7 @@ from typing import Any
 
 import pytest
 from mapkit import MISSED, ROOT, SCENARIO2, synthetic_track
+from signalguard import sigint_given_back  # noqa: F401
 
 
 def gcs(*args: str) -> None:

@@ -7,6 +7,7 @@ from typing import Any
 
 import pytest
 from ports import claim_udp_port
+from signalguard import sigint_given_back  # noqa: F401
 from sitl_testkit import HOME, Gcs
 
 from sitl import SimConfig, SimVehicle

@@ -55,6 +55,8 @@ def test_real_sitl_starts_on_its_own_instance_and_stops_by_pid(kind):
         assert a.instance != b.instance and a.url != b.url
         assert a.workdir != b.workdir and a.workdir.is_dir()
         assert os.getpgid(a.process.pid) == a.process.pid  # its own process group
+        if os.geteuid() == 0:  # allowed to run ahead of the tests beside it: it does
+            assert os.getpriority(os.PRIO_PROCESS, a.process.pid) == real.SITL_NICE
     finally:
         b.stop()
         a.stop()

@@ -13,6 +13,7 @@ import asyncio
 import os
 import signal
 import time
+from collections.abc import Callable
 from types import SimpleNamespace
 
 import pytest
@@ -26,6 +27,7 @@ from fakevehicle import (
     PX4_MISSION,
     PX4_RTL,
     FakeVehicle,
+    shows_after_a_mode_command,
 )
 from missionkit import sample_route
 
@@ -149,34 +151,53 @@ def test_ctrl_c_before_arming_commands_nothing_more(dialect: str) -> None:
 @pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
 def test_an_unconfirmed_abort_is_reported(dialect: str) -> None:
     v = FakeVehicle(dialect)
-    real = v.on_command
-
-    async def deaf(command, p):  # accepts the abort mode, never shows it
-        res = await real(command, p)
-        if command == 176 and v.in_air:
-            v.heartbeat.custom_mode = START_MODE[dialect]
-        return res
-
-    v.on_command = deaf  # type: ignore[method-assign]
+    shows_after_a_mode_command(v, START_MODE[dialect])
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert "RTL commanded (ACCEPTED), mode change NOT confirmed" in log.outcome.abort_detail
     assert not log.outcome.abort_confirmed
 
 
-def test_a_flight_to_the_end_is_completed() -> None:
-    v = FakeVehicle("px4")
-    veh_land = v._touch_down
+def _lands_by_itself(v: FakeVehicle, touch_down: Callable[[], None]) -> Callable[[FakeVehicle], bool]:
+    """An `interrupt` that never interrupts: 0.3 s after the takeoff the vehicle lands by itself."""
 
-    def land_later(veh: FakeVehicle) -> None:
+    def land_later(veh: FakeVehicle) -> bool:
         if veh.in_air and not getattr(veh, "_landing", False):
             veh._landing = True  # type: ignore[attr-defined]
-            asyncio.get_running_loop().call_later(0.3, veh_land)
+            asyncio.get_running_loop().call_later(0.3, touch_down)
+        return False
 
-    v.on_state = None
-    log, display = fly(v, "rtl", interrupt=lambda veh: land_later(veh) or False)
-    assert log.outcome.completed and log.outcome.aborted is None
+    return land_later
+
+
+def test_a_flight_to_the_end_is_completed() -> None:
+    v = FakeVehicle("px4")
+    log, display = fly(v, "rtl", interrupt=_lands_by_itself(v, v.finish_mission))
+    assert log.outcome.completed and log.outcome.aborted is None and log.outcome.reason == ""
+    assert log.outcome.max_progress == (4, 4)
     assert log.outcome.link_losses == [] and not any("LINK" in line for line in display.lines)
     assert v.modes == [PX4_MISSION]
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_a_failsafe_landing_mid_mission_is_not_completed(dialect: str) -> None:
+    """The CI run where a starved PX4 SIH lost its sensors and landed at item 0: landed and
+    disarmed, but the mission never ended, so the flight is not 'completed' (upload exits 4)."""
+    v = FakeVehicle(dialect)
+    texts = v.texts
+
+    def failsafe() -> None:
+        for severity, text in (("CRITICAL", "Failsafe activated"), ("CRITICAL", "Battery unhealthy")):
+            texts.set(SimpleNamespace(type=SimpleNamespace(name=severity), text=text))
+        v._touch_down()
+
+    log, display = fly(v, "rtl", interrupt=_lands_by_itself(v, failsafe))
+    o = log.outcome
+    assert not o.completed and o.landed and o.disarmed and o.aborted is None
+    assert o.reason == (
+        "the vehicle landed at mission item 2 of 4, before its mission ended; "
+        "the vehicle said 'CRITICAL: Failsafe activated'"
+    )
+    assert o.reason in display.lines
 
 
 # -- link-loss accounting: wall seconds between MAVSDK's "disconnected" and "connected" ----------
@@ -340,15 +361,7 @@ def test_a_temporarily_rejected_abort_command_is_sent_again() -> None:
 def test_another_mode_is_no_confirmation() -> None:
     """ArduCopter answers RTL but shows BRAKE (say, a failsafe of its own): not confirmed."""
     v = FakeVehicle("ardupilot")
-    real = v.on_command
-
-    async def brakes(command, p):
-        res = await real(command, p)
-        if command == 176 and v.in_air:
-            v.heartbeat.custom_mode = AP_BRAKE
-        return res
-
-    v.on_command = brakes  # type: ignore[method-assign]
+    shows_after_a_mode_command(v, AP_BRAKE)
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode BRAKE)" in log.outcome.abort_detail
 
@@ -357,15 +370,7 @@ def test_a_hold_shown_as_another_mode_is_no_confirmation() -> None:
     """ArduCopter answers BRAKE but shows RTL (a failsafe of its own): only BRAKE, or GUIDED (which
     holds position too), confirms a hold."""
     v = FakeVehicle("ardupilot")
-    real = v.on_command
-
-    async def returns(command, p):
-        res = await real(command, p)
-        if command == 176 and v.in_air:
-            v.heartbeat.custom_mode = AP_RTL
-        return res
-
-    v.on_command = returns  # type: ignore[method-assign]
+    shows_after_a_mode_command(v, AP_RTL)
     log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert log.outcome.abort_detail == "HOLD commanded (ACCEPTED), mode change NOT confirmed (mode RTL)"
     assert not log.outcome.abort_confirmed
@@ -374,15 +379,7 @@ def test_a_hold_shown_as_another_mode_is_no_confirmation() -> None:
 def test_a_hold_shown_as_guided_is_confirmed() -> None:
     """ArduCopter answers BRAKE and stays in GUIDED, which holds position too: the hold is confirmed."""
     v = FakeVehicle("ardupilot")
-    real = v.on_command
-
-    async def guided(command, p):
-        res = await real(command, p)
-        if command == 176 and v.in_air:
-            v.heartbeat.custom_mode = AP_GUIDED
-        return res
-
-    v.on_command = guided  # type: ignore[method-assign]
+    shows_after_a_mode_command(v, AP_GUIDED)
     log, _ = fly(v, "hold", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert log.outcome.abort_confirmed
     assert log.outcome.abort_detail == "HOLD commanded and confirmed (mode GUIDED)"
@@ -390,15 +387,7 @@ def test_a_hold_shown_as_guided_is_confirmed() -> None:
 
 def test_px4_showing_land_after_rtl_is_no_confirmation() -> None:
     v = FakeVehicle("px4")
-    real = v.on_command
-
-    async def lands(command, p):
-        res = await real(command, p)
-        if command == 176 and v.in_air:
-            v.heartbeat.custom_mode = PX4_LAND
-        return res
-
-    v.on_command = lands  # type: ignore[method-assign]
+    shows_after_a_mode_command(v, PX4_LAND)
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5)
     assert "RTL commanded (ACCEPTED), mode change NOT confirmed (mode LAND)" in log.outcome.abort_detail
 

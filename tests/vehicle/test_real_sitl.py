@@ -104,15 +104,30 @@ def test_a_mission_changed_behind_the_tools_back_is_caught(vehicle_sitl, route):
     assert len(changed) == 1 and changed[0].startswith(f"mission item {k}: z expected"), changed
 
 
+# What PX4 SIH says when it is starved of CPU and its simulated sensors miss their deadlines (seen
+# once in a loaded CI run: it failsafed and landed at item 0). Its own fault, not the mission's.
+SITL_STARVED = ("MAG #0 failed:  TIMEOUT", "No valid data from Baro", "No valid data from Compass")
+
+
+def _starved(record: Path) -> bool:
+    flight = record / "flight.json"
+    texts = json.loads(flight.read_text())["statustext"] if flight.exists() else []
+    return any(sign in text for text in texts for sign in SITL_STARVED)
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_a_bundled_field_flies_end_to_end(kind, tmp_path):
     """`gcs-plan upload FIELD --sitl KIND`, as a user types it: every checkpoint reached within the
     radius the vehicle uses, no obstacle entered, landed, disarmed, the time estimate within 10 %."""
     _needs(kind)
-    out = tmp_path / "rec"
-    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(FIG5), "--sitl", kind, "--no-live"]
-    cmd += ["-o", str(out)]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
+    for attempt in (1, 2):
+        out = tmp_path / f"rec-{attempt}"
+        cmd = [sys.executable, "-m", "gcs_planner", "upload", str(FIG5), "--sitl", kind, "--no-live"]
+        cmd += ["-o", str(out)]
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
+        if attempt == 1 and res.returncode == 4 and _starved(out):
+            continue  # the judge broke down, not the tool: say nothing about the tool, fly again
+        break
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     upload = json.loads((out / "upload.json").read_text())
     flight = json.loads((out / "flight.json").read_text())

@@ -121,8 +121,9 @@ def test_ctrl_c_during_the_upload_clears_and_commands_no_mode(dialect: str) -> N
         asyncio.get_running_loop().call_later(0.2, os.kill, os.getpid(), signal.SIGINT)
         await upload_and_verify(v, mission(dialect), lambda _s: None)  # type: ignore[arg-type]
 
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # else asyncio.run takes no Ctrl-C
     with pytest.raises(KeyboardInterrupt):
-        asyncio.run(upload())
+        asyncio.run(asyncio.wait_for(upload(), 30))  # a Ctrl-C lost somewhere fails, it does not hang
     assert held(v) == {"mission": 0, "fence": 0, "rally": 0}, v.mission.calls
     after = v.mission.calls[v.mission.calls.index("upload_geofence") + 1 :]
     assert after[:2] == ["clear_mission", "clear_geofence"], v.mission.calls

@@ -179,6 +179,36 @@ def test_link_drop_mid_flight(tmp_path):
     assert any(x.startswith("link lost:") and "1 outage" in x for x in j.lines)  # type: ignore[attr-defined]
 
 
+def test_a_checkpoint_the_track_misses_fails_the_upload(tmp_path, monkeypatch):
+    """The mission ends and lands, but the flown track never came within the radius of one
+    checkpoint (here: the report is judged against P3 moved 330 m away): exit 4, the one-line
+    error names it and its closest approach."""
+    import dataclasses
+
+    from gcs_planner.vehicle import flight_report
+
+    real = flight_report.build_report
+
+    def moved(ref, track, outcome):
+        cps = list(ref.checkpoints)
+        k = next(i for i, c in enumerate(cps) if c.name == "P3")
+        cps[k] = dataclasses.replace(cps[k], lat=cps[k].lat + 0.003)
+        return real(dataclasses.replace(ref, checkpoints=tuple(cps)), track, outcome)
+
+    monkeypatch.setattr(flight_report, "build_report", moved)
+    route, summary = planned("fig5_nine")
+    v, url = sim(route)
+    j = job(route, summary, url, tmp_path, start=True, speedup=20)
+    with v:
+        res = run(j)
+    assert res.exit_code == 4 and res.report["completed"] and res.report["checkpoints_missed"] == 1
+    errors = [line for line in j.lines if line.startswith("error:")]  # type: ignore[attr-defined]
+    assert len(errors) == 1 and errors[0].startswith(
+        "error: flight completed, but 1 checkpoint(s) missed by the flown track: P3 (closest 3"
+    ), errors
+    assert errors[0].endswith(" m > 2.0 m)"), errors
+
+
 def test_no_vehicle_times_out_naming_url(tmp_path):
     route, summary = planned("fig5_nine")
     url = f"udpin://127.0.0.1:{claim_udp_port()}"

@@ -1,0 +1,3 @@
+"""Suite guards for this room."""
+
+from signalguard import sigint_given_back  # noqa: F401

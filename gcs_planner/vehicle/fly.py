@@ -206,9 +206,13 @@ class _Watch:
     def landed_early(self) -> str:
         current, total = self.log.outcome.max_progress
         where = f"at mission item {current} of {total}" if total else "with no mission progress reported"
-        alarms = [t.strip() for t in self.log.outcome.statustext if t.split(":", 1)[0] in ALARM_SEVERITIES]
-        failsafes = [t for t in alarms if "failsafe" in t.lower()]
-        why = f"; the vehicle said '{(failsafes or alarms)[-1]}'" if alarms else ""
+        texts = [t.strip() for t in self.log.outcome.statustext]
+        # the first failsafe named is the one that brought it down (ArduCopter says "WARNING: Battery
+        # Failsafe", and after the landing "CRITICAL: PreArm: Battery failsafe"); else its last alarm
+        failsafes = [t for t in texts if "failsafe" in t.lower()]
+        alarms = [t for t in texts if t.split(":", 1)[0] in ALARM_SEVERITIES]
+        said = failsafes[0] if failsafes else (alarms[-1] if alarms else "")
+        why = f"; the vehicle said '{said}'" if said else ""
         return f"the vehicle landed {where}, before its mission ended{why}"
 
     def mode(self) -> str:

@@ -178,6 +178,19 @@ def test_a_flight_to_the_end_is_completed() -> None:
     assert v.modes == [PX4_MISSION]
 
 
+def test_a_vehicle_that_reports_no_mission_progress_never_completes() -> None:
+    """Without MISSION_CURRENT nothing says the mission ended: landed and disarmed is not enough."""
+    v = FakeVehicle("px4")
+    v.progress.value = SimpleNamespace(current=0, total=0)
+    v.progress.set = lambda _value: None  # type: ignore[method-assign]
+    log, _ = fly(v, "rtl", interrupt=_lands_by_itself(v, v.finish_mission))
+    o = log.outcome
+    assert not o.completed and o.landed and o.disarmed
+    assert o.reason.startswith(
+        "the vehicle landed with no mission progress reported, before its mission ended"
+    )
+
+
 @pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
 def test_a_failsafe_landing_mid_mission_is_not_completed(dialect: str) -> None:
     """The CI run where a starved PX4 SIH lost its sensors and landed at item 0: landed and
@@ -186,7 +199,12 @@ def test_a_failsafe_landing_mid_mission_is_not_completed(dialect: str) -> None:
     texts = v.texts
 
     def failsafe() -> None:
-        for severity, text in (("CRITICAL", "Failsafe activated"), ("CRITICAL", "Battery unhealthy")):
+        said = (
+            ("CRITICAL", "Failsafe activated"),
+            ("CRITICAL", "Battery unhealthy"),
+            ("CRITICAL", "Failsafe"),
+        )
+        for severity, text in said:
             texts.set(SimpleNamespace(type=SimpleNamespace(name=severity), text=text))
         v._touch_down()
 

@@ -140,3 +140,29 @@ def test_a_bundled_field_flies_end_to_end(kind, tmp_path):
     assert flight["obstacles_entered"] == [] and not flight["left_boundary"]
     assert abs(flight["time_error_pct"]) <= 10.0, flight["time_error_pct"]
     assert (out / "sitl.log").stat().st_size > 0
+
+
+def test_a_battery_failsafe_mid_mission_fails_the_upload(tmp_path):
+    """Real ArduCopter with a battery that runs low 150 mAh in (BATT_LOW_MAH, BATT_FS_LOW_ACT RTL):
+    its own failsafe brings it home and down mid-mission. Landed and disarmed, but the tool reports
+    the flight incomplete, names the item and the vehicle's failsafe, and exits 4."""
+    _needs("ardupilot")
+    route = plan_field(FIG5, plan_options(defaults(PLANNING))).route
+    params = {"BATT_CAPACITY": 3300, "BATT_LOW_MAH": 3150, "BATT_FS_LOW_ACT": 2}
+    s = real.start_ardupilot((route.home_lat, route.home_lon, route.home_amsl_m), extra_params=params)
+    out = tmp_path / "rec"
+    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(FIG5), "--connect", s.url, "--start"]
+    cmd += ["--speedup", f"{s.speedup:g}", "--no-live", "-o", str(out)]
+    try:
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=dict(os.environ))
+    finally:
+        s.stop()
+    assert res.returncode == 4, res.stdout[-3000:] + res.stderr[-3000:]
+    flight = json.loads((out / "flight.json").read_text())
+    assert flight["landed"] and flight["disarmed"] and not flight["completed"]
+    current, total = flight["mission_progress_max"]
+    assert 0 < current < total and flight["checkpoints_reached"] < flight["checkpoints_total"] == 8
+    assert any("Battery 1 is low" in t for t in flight["statustext"])  # the vehicle's own failsafe
+    error = f"error: flight not completed: the vehicle landed at mission item {current} of {total}, "
+    error += "before its mission ended; the vehicle said 'WARNING: Battery Failsafe'"
+    assert error in res.stdout.splitlines(), res.stdout[-2000:]

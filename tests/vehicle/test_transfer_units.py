@@ -174,3 +174,18 @@ def test_arming_needs_a_position() -> None:
     w = SimpleNamespace(log=SimpleNamespace(track=[]), ref=SimpleNamespace(home=(0.0, 0.0, 0.0)))
     with pytest.raises(VehicleError, match="no position from the vehicle"):
         asyncio.run(check_at_start(w, 5.0, wait_s=0.2))  # type: ignore[arg-type]
+
+
+def test_the_missed_line_names_three_and_counts_the_rest_never_the_unverified() -> None:
+    from gcs_planner.vehicle.upload import missed_note
+
+    def cp(name: str, status: str, closest: float) -> dict[str, object]:
+        return {"name": name, "status": status, "closest_m": closest, "acceptance_radius_m": 2.0}
+
+    cps = [cp("A", "reached", 0.4), cp("B", "unverified", 9.0)]
+    assert missed_note({"checkpoints": cps}) == ""
+    cps += [cp(f"M{k}", "missed", 3.0 + k) for k in range(1, 6)]
+    assert missed_note({"checkpoints": cps}) == (
+        "flight completed, but 5 checkpoint(s) missed by the flown track: M1 (closest 4.0 m > 2.0 m), "
+        "M2 (closest 5.0 m > 2.0 m), M3 (closest 6.0 m > 2.0 m) and 2 more"
+    )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -47,6 +48,20 @@ class RawGcs:
                 sysid, comp, it.seq, it.frame, it.command, it.current, it.autocontinue, it.param1,
                 it.param2, it.param3, it.param4, it.x_int, it.y_int, it.z, mission_type,
             )  # fmt: skip
+
+    def set_param(self, name: str, value: float, int32: bool = False) -> float:
+        """PARAM_SET until the vehicle's PARAM_VALUE echoes it; the value it now holds. PX4 sends an
+        INT32 parameter's bytes in the float field (bytewise encoding)."""
+        kind = mavutil.mavlink.MAV_PARAM_TYPE_INT32 if int32 else mavutil.mavlink.MAV_PARAM_TYPE_REAL32
+        sent = struct.unpack("<f", struct.pack("<i", int(value)))[0] if int32 else float(value)
+        for _ in range(5):
+            self.conn.mav.param_set_send(*self.target, name.encode(), sent, kind)
+            m = self.recv(["PARAM_VALUE"], 2.0)
+            while m is not None and m.param_id != name:
+                m = self.recv(["PARAM_VALUE"], 2.0)
+            if m is not None:
+                return struct.unpack("<i", struct.pack("<f", m.param_value))[0] if int32 else m.param_value
+        raise TimeoutError(f"{name}: no PARAM_VALUE after 5 PARAM_SETs")
 
     def close(self) -> None:
         self.conn.close()

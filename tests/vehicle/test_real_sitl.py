@@ -142,18 +142,44 @@ def test_a_bundled_field_flies_end_to_end(kind, tmp_path):
     assert (out / "sitl.log").stat().st_size > 0
 
 
-def test_a_battery_failsafe_mid_mission_fails_the_upload(tmp_path):
-    """Real ArduCopter with a battery that runs low 150 mAh in (BATT_LOW_MAH, BATT_FS_LOW_ACT RTL):
-    its own failsafe brings it home and down mid-mission. Landed and disarmed, but the tool reports
-    the flight incomplete, names the item and the vehicle's failsafe, and exits 4."""
-    _needs("ardupilot")
+# A battery that runs low mid-mission, and the vehicle's own failsafe action for it: ArduCopter
+# from its defaults file (low 150 mAh in, RTL), PX4 SIH set over MAVLink (drain to 5 %, return at
+# critical). What each said, and where it landed, on 2026-12-17 (fig5_nine): item 3 of 12 and
+# 4 of 11.
+FAILSAFE = {
+    "ardupilot": (
+        {"BATT_CAPACITY": 3300, "BATT_LOW_MAH": 3150, "BATT_FS_LOW_ACT": 2},
+        "WARNING: Battery Failsafe",
+    ),
+    "px4": (
+        {"SIM_BAT_MIN_PCT": 5.0, "COM_LOW_BAT_ACT": 3},
+        "CRITICAL: Failsafe activated: entering Hold for 5 seconds",
+    ),
+}
+PX4_INT32 = {"COM_LOW_BAT_ACT"}
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_battery_failsafe_mid_mission_fails_the_upload(kind, tmp_path):
+    """The vehicle's own battery failsafe brings it home and down mid-mission. Landed and disarmed,
+    but the tool reports the flight incomplete, names the item and the vehicle's failsafe, and
+    exits 4."""
+    _needs(kind)
     route = plan_field(FIG5, plan_options(defaults(PLANNING))).route
-    params = {"BATT_CAPACITY": 3300, "BATT_LOW_MAH": 3150, "BATT_FS_LOW_ACT": 2}
-    s = real.start_ardupilot((route.home_lat, route.home_lon, route.home_amsl_m), extra_params=params)
+    params, said = FAILSAFE[kind]
+    home = (route.home_lat, route.home_lon, route.home_amsl_m)
+    s = real.start_ardupilot(home, extra_params=params) if kind == "ardupilot" else real.start_px4(home)
     out = tmp_path / "rec"
     cmd = [sys.executable, "-m", "gcs_planner", "upload", str(FIG5), "--connect", s.url, "--start"]
     cmd += ["--speedup", f"{s.speedup:g}", "--no-live", "-o", str(out)]
     try:
+        if kind == "px4":
+            gcs = RawGcs(s.url.replace("udpin://", "udpin:"))
+            try:
+                for name, value in params.items():
+                    assert gcs.set_param(name, value, name in PX4_INT32) == value
+            finally:
+                gcs.close()
         res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=dict(os.environ))
     finally:
         s.stop()
@@ -162,7 +188,6 @@ def test_a_battery_failsafe_mid_mission_fails_the_upload(tmp_path):
     assert flight["landed"] and flight["disarmed"] and not flight["completed"]
     current, total = flight["mission_progress_max"]
     assert 0 < current < total and flight["checkpoints_reached"] < flight["checkpoints_total"] == 8
-    assert any("Battery 1 is low" in t for t in flight["statustext"])  # the vehicle's own failsafe
     error = f"error: flight not completed: the vehicle landed at mission item {current} of {total}, "
-    error += "before its mission ended; the vehicle said 'WARNING: Battery Failsafe'"
+    error += f"before its mission ended; the vehicle said '{said}'"
     assert error in res.stdout.splitlines(), res.stdout[-2000:]

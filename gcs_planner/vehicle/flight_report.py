@@ -270,8 +270,8 @@ def build_report(ref: FlightRef, track: Sequence[TrackPoint], outcome: FlightOut
     xy = ref.xy(pts)
     air = np.array([p.rel_alt_m > AIRBORNE_M for p in track], dtype=bool)
     air_xy = xy[air] if len(xy) else xy
-    air_wall = np.array([p.wall_s for p in track])[air] if len(track) else np.zeros(0)
-    observed = _observed_lines(air_xy, air_wall)
+    air_t = np.array([p.t_s for p in track])[air] if len(track) else np.zeros(0)
+    observed = _observed_lines(air_xy, air_t)
     gaps = len(observed) > 1
     cps = []
     for cp in ref.checkpoints:
@@ -389,14 +389,19 @@ def armed_s(changes: Sequence[tuple[float, bool]]) -> float:
     return t_off - t_arm if t_off > t_arm else math.nan
 
 
-GAP_S = 1.0  # wall seconds without a sample: the link was lost there, do not interpolate across
+# Vehicle seconds without a sample (10 are due in one, connect.TRACK_HZ): the link was lost there,
+# do not interpolate across. The vehicle's clock, not ours: a ground station that stalls (a loaded
+# machine) receives a burst of late samples with no hole in them.
+GAP_S = 1.0
 
 
-def _observed_lines(xy: np.ndarray, wall: np.ndarray) -> list[LineString]:
-    """The track split at sample gaps, so a checkpoint passed during a link loss is not 'seen'."""
+def _observed_lines(xy: np.ndarray, t_s: np.ndarray) -> list[LineString]:
+    """The track split at sample gaps, so a checkpoint passed during a link loss is not 'seen'
+    (a clock that went back, a reboot, splits it too)."""
     if len(xy) == 0:
         return []
-    cuts = np.flatnonzero(np.diff(wall) > GAP_S) + 1
+    step = np.diff(t_s)
+    cuts = np.flatnonzero((step > GAP_S) | (step < 0)) + 1
     return [line for part in np.split(xy, cuts) if (line := _line(part)) is not None]
 
 

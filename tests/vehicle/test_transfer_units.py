@@ -119,6 +119,27 @@ def test_report_reached_crosstrack_obstacle_boundary():
     assert rep["link_lost_total_s"] == 4.5
 
 
+def test_a_hole_in_the_track_is_judged_by_the_vehicle_clock() -> None:
+    """A checkpoint passed between two samples 0.1 vehicle-s apart is reached even when they arrived
+    3 wall-s apart (the ground station stalled); 2 vehicle-s without a sample (a link loss) leave it
+    unverified, however promptly the samples arrived."""
+    r = route()
+    ref = ref_from_route(r, build_mission(r, MissionOptions(), "px4"), VehicleLimits("px4"))
+    path = [(LAT, LON), ll(0, 25), ll(0, 45), ll(0, 55), ll(25, 50), ll(45, 50), ll(55, 50), (LAT, LON)]
+
+    def report(t_s: list[float], wall_s: list[float]) -> dict:
+        track = [
+            TrackPoint(t, w, la, lo, 20.0, 32.0) for t, w, (la, lo) in zip(t_s, wall_s, path, strict=True)
+        ]
+        return build_report(ref, track, FlightOutcome(completed=True))
+
+    steady = [0.1 * i for i in range(len(path))]
+    stalled = report(steady, [w + (3.0 if i >= 3 else 0.0) for i, w in enumerate(steady)])
+    assert stalled["all_checkpoints_reached"], stalled["checkpoints"]
+    lost = report([t + (2.0 if i >= 3 else 0.0) for i, t in enumerate(steady)], steady)
+    assert [c["status"] for c in lost["checkpoints"]] == ["unverified", "reached"], lost["checkpoints"]
+
+
 def test_record_writes_plan_upload_then_flight(tmp_path):
     m = build_mission(route(), MissionOptions(), "px4")
     rec = Recorder(tmp_path / "rec")

@@ -198,10 +198,12 @@ class _Watch:
             self.log.outcome.link_losses.append((self.s.lost_since - self.t0, now - self.s.lost_since))
 
     def mission_ended(self) -> bool:
-        """The autopilot reported its mission run to the end: a landing before that is a failsafe's or
-        the pilot's, not the mission's, however gently it touched down."""
+        """The autopilot reported its mission at its end item (RTL, LAND) or past its last: a landing
+        before that is a failsafe's or the pilot's, not the mission's, however gently it touched down.
+        ArduCopter never goes past a LAND item (MISSION_CURRENT stays on it, 12 of 13)."""
         current, total = self.log.outcome.max_progress
-        return total > 0 and current >= total
+        end = self.ref.phase_seqs[1]
+        return total > 0 and (current >= total or 0 < end <= current)
 
     def landed_early(self) -> str:
         current, total = self.log.outcome.max_progress

@@ -66,7 +66,8 @@ def fly(v: FakeVehicle, on_abort: str = "rtl", interrupt=None, delay_s: float = 
     route = sample_route()
     v.home = (route.home_lat, route.home_lon)
     v.position.set(v._position(0.0))
-    mission = build_mission(route, MissionOptions(), v.autopilot)  # type: ignore[arg-type]
+    end = opts.pop("end", "auto")
+    mission = build_mission(route, MissionOptions(end=end), v.autopilot)  # type: ignore[arg-type]
     ref = ref_from_route(route, mission, VehicleLimits(v.autopilot))  # type: ignore[arg-type]
     display = Events()
     sent = []
@@ -176,6 +177,22 @@ def test_a_flight_to_the_end_is_completed() -> None:
     assert log.outcome.max_progress == (4, 4)
     assert log.outcome.link_losses == [] and not any("LINK" in line for line in display.lines)
     assert v.modes == [PX4_MISSION]
+
+
+@pytest.mark.parametrize("dialect", ["px4", "ardupilot"])
+def test_landing_on_the_end_item_completes_though_progress_stops_there(dialect: str) -> None:
+    """ArduCopter lands on its LAND item with MISSION_CURRENT still on it (12 of 13, measured on
+    the real SITL): the end item current, then a landing, is the mission's end."""
+    route = sample_route()
+    end = [it.seq for it in build_mission(route, MissionOptions(end="land"), dialect).flight_items][-1]
+    v = FakeVehicle(dialect)
+
+    def land_on_the_end_item() -> None:
+        v.progress.set(SimpleNamespace(current=end, total=end + 1))
+        v._touch_down()
+
+    log, _ = fly(v, "rtl", interrupt=_lands_by_itself(v, land_on_the_end_item), end="land")
+    assert log.outcome.completed and log.outcome.max_progress == (end, end + 1), log.outcome.reason
 
 
 def test_a_vehicle_that_reports_no_mission_progress_never_completes() -> None:

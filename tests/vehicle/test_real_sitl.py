@@ -20,6 +20,7 @@ from gcs_planner.cli.options import PLANNING, defaults
 from gcs_planner.mission import MissionOptions, build_mission, mission_items_fence
 from gcs_planner.plan.pipeline import plan_field
 from gcs_planner.vehicle.connect import connect, setup_rates, wait_ready
+from gcs_planner.vehicle.home_check import distance_m
 from gcs_planner.vehicle.transfer import upload_and_verify, verify_held
 from sitl import real
 
@@ -140,6 +141,42 @@ def test_a_bundled_field_flies_end_to_end(kind, tmp_path):
     assert flight["obstacles_entered"] == [] and not flight["left_boundary"]
     assert abs(flight["time_error_pct"]) <= 10.0, flight["time_error_pct"]
     assert (out / "sitl.log").stat().st_size > 0
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_field_with_a_finish_lands_there_and_completes(kind, tmp_path):
+    """fig5_nine with a finish 20 m east of the start: the mission ends with a LAND item there.
+    ArduCopter keeps MISSION_CURRENT on that item after the landing (12 of 13), PX4 goes past it
+    (12 of 12): both are a completed flight, exit 0."""
+    _needs(kind)
+    doc = json.loads(FIG5.read_text())
+    start = next(f for f in doc["features"] if f["properties"].get("role") == "start")
+    lon, lat, *alt = start["geometry"]["coordinates"]
+    finish = {"type": "Point", "coordinates": [lon + 0.0002, lat, *alt]}
+    doc["features"].append(
+        {"type": "Feature", "properties": {"role": "finish", "name": "F"}, "geometry": finish}
+    )
+    field = tmp_path / "finish.geojson"
+    field.write_text(json.dumps(doc))
+    out = tmp_path / "rec"
+    cmd = [
+        sys.executable,
+        "-m",
+        "gcs_planner",
+        "upload",
+        str(field),
+        "--sitl",
+        kind,
+        "--no-live",
+        "-o",
+        str(out),
+    ]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    flight = json.loads((out / "flight.json").read_text())
+    assert flight["completed"] and flight["all_checkpoints_reached"]
+    track = json.loads((out / "flight.geojson").read_text())["features"][0]["geometry"]["coordinates"]
+    assert distance_m(track[-1][1], track[-1][0], lat, lon + 0.0002) < 3.0  # down at the finish
 
 
 # A battery that runs low mid-mission, and the vehicle's own failsafe action for it: ArduCopter

@@ -32,9 +32,10 @@ from typing import IO, Literal
 Kind = Literal["px4", "ardupilot"]
 MAX_INSTANCES = 8
 PX4_READY = "Ready for takeoff!"
-# A SITL keeps its sensors and estimator on the wall clock (PX4 SIH at 4x). Starved of CPU by the
-# work beside it (a CI run on 2 cores), PX4 timed out its own baro and compass, failsafed and
-# landed at item 0. It runs ahead of that work where the system allows it.
+# A SITL keeps its sensors and estimator on the wall clock (PX4 SIH at 4x). In loaded CI runs on 2
+# cores PX4 timed out its own baro and compass (once in flight: it failsafed and landed at item 0),
+# so it runs ahead of the work beside it where the system allows. Not shown to help: a later run
+# at -10 still timed out the compass after the landing.
 SITL_NICE = -10
 
 

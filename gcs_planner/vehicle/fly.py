@@ -148,9 +148,9 @@ class _Watch:
             o = self.log.outcome
             if pr.current > o.max_progress[0]:
                 o.progress_changes.append((self.now_s(), pr.current))
-            o.max_progress = (max(pr.current, o.max_progress[0]), pr.total)
             # after the end ArduCopter points back at item 0 (RTL) or 1 (LAND): keep the last one
-            self.s.current_item, self.s.total_items = max(pr.current, o.max_progress[0]), pr.total
+            o.max_progress = (max(pr.current, o.max_progress[0]), pr.total)
+            self.s.current_item, self.s.total_items = o.max_progress
 
     async def _armed(self) -> None:
         async for armed in self.v.tel.subscribe_armed():

@@ -20,6 +20,7 @@ from typing import Any
 
 from mavclient import FENCE, MISSION, RALLY, Client, Item
 from ports import LineReader
+from realsitlkit import SIH_STARVED
 
 from sitl import real
 
@@ -224,13 +225,12 @@ _LOGGED_TEXT = re.compile(r"^(?:INFO|WARN|ERROR)\s+\[\w+\] (?:\x1b\[[\d;]*m)?(.*
 
 # -- STATUSTEXT normalising ----------------------------------------------------------------------
 
-#: Texts that come from boot, sensors or logging at moments unrelated to what is being compared;
-#: the last two are PX4 SIH's own simulated sensors missing their deadlines on a loaded host (a CI
-#: run: after "Disarmed by landing", MAG #0 TIMEOUT and no valid compass data), not the autopilot
-#: answering the flight. A starvation in flight shows in the modes and times compared beside.
+#: Texts that come from boot, sensors or logging at moments unrelated to what is being compared,
+#: and PX4 SIH's own starved sensors (SIH_STARVED: the host, not the autopilot answering the flight;
+#: a starvation in flight shows in the modes and times compared beside).
 NOISE = re.compile(
     r"^(EKF3 |AHRS|GPS 1|Barometer|Calibrating|ArduPilot Ready|RCInput|RC7:|Field Elevation|"
-    r"\[logger\]|PreArm: |Geofence|RTL: unsupported|MAG #\d+ failed: |Preflight Fail: No valid data from )"
+    rf"\[logger\]|PreArm: |Geofence|RTL: unsupported|{SIH_STARVED.pattern})"
 )
 _NUMBERS = [
     (re.compile(r"SIM Hit ground at [-\d.]+ m/s"), "SIM Hit ground at <v> m/s"),

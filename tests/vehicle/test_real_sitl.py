@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 from mavlinkkit import RawGcs
+from realsitlkit import SIH_STARVED
 
 from gcs_planner.cli.args import plan_options
 from gcs_planner.cli.options import PLANNING, defaults
@@ -105,15 +106,11 @@ def test_a_mission_changed_behind_the_tools_back_is_caught(vehicle_sitl, route):
     assert len(changed) == 1 and changed[0].startswith(f"mission item {k}: z expected"), changed
 
 
-# What PX4 SIH says when it is starved of CPU and its simulated sensors miss their deadlines (seen
-# once in a loaded CI run: it failsafed and landed at item 0). Its own fault, not the mission's.
-SITL_STARVED = ("MAG #0 failed:  TIMEOUT", "No valid data from Baro", "No valid data from Compass")
-
-
 def _starved(record: Path) -> bool:
+    """PX4 SIH said its simulated sensors missed their deadlines: its own fault, not the mission's."""
     flight = record / "flight.json"
     texts = json.loads(flight.read_text())["statustext"] if flight.exists() else []
-    return any(sign in text for text in texts for sign in SITL_STARVED)
+    return any(SIH_STARVED.search(text) for text in texts)
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -152,31 +149,22 @@ def test_a_field_with_a_finish_lands_there_and_completes(kind, tmp_path):
     doc = json.loads(FIG5.read_text())
     start = next(f for f in doc["features"] if f["properties"].get("role") == "start")
     lon, lat, *alt = start["geometry"]["coordinates"]
-    finish = {"type": "Point", "coordinates": [lon + 0.0002, lat, *alt]}
+    lon += 0.0002
+    finish = {"type": "Point", "coordinates": [lon, lat, *alt]}
     doc["features"].append(
         {"type": "Feature", "properties": {"role": "finish", "name": "F"}, "geometry": finish}
     )
     field = tmp_path / "finish.geojson"
     field.write_text(json.dumps(doc))
     out = tmp_path / "rec"
-    cmd = [
-        sys.executable,
-        "-m",
-        "gcs_planner",
-        "upload",
-        str(field),
-        "--sitl",
-        kind,
-        "--no-live",
-        "-o",
-        str(out),
-    ]
+    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(field), "--sitl", kind, "--no-live"]
+    cmd += ["-o", str(out)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     flight = json.loads((out / "flight.json").read_text())
     assert flight["completed"] and flight["all_checkpoints_reached"]
     track = json.loads((out / "flight.geojson").read_text())["features"][0]["geometry"]["coordinates"]
-    assert distance_m(track[-1][1], track[-1][0], lat, lon + 0.0002) < 3.0  # down at the finish
+    assert distance_m(track[-1][1], track[-1][0], lat, lon) < 3.0  # down at the finish
 
 
 # A battery that runs low mid-mission, and the vehicle's own failsafe action for it: ArduCopter

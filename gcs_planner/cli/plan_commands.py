@@ -36,6 +36,7 @@ from gcs_planner.cli.options import (
     mission_values,
     with_options,
 )
+from gcs_planner.report.painter import Painter
 
 PLAN_OUTPUTS = ("route.geojson", "summary.json", "mission.plan", "route.png", "map.html")
 
@@ -76,6 +77,17 @@ def plan(
     **opts: Any,
 ) -> None:
     """Plan a collision-free route; write route.geojson, summary.json, route.png, mission.plan, map.html."""
+    with Painter() as painter:  # started first: matplotlib's import overlaps the checks and the planning
+        from gcs_planner.mission.files import check_set
+
+        autopilot = opts["autopilot"]
+        mopts = mission_from_args(opts, autopilot)
+        check_options(opts)
+        check_set(output, PLAN_OUTPUTS)
+        _plan_and_write(field, output, opts, mopts, painter)
+
+
+def _plan_and_write(field: Path, output: Path, opts: dict[str, Any], mopts: Any, painter: Painter) -> None:
     import json
 
     from gcs_planner.mission import build_mission, write_plan
@@ -83,25 +95,23 @@ def plan(
     from gcs_planner.mission.route_geojson import write_route_geojson, write_sorties_geojson
     from gcs_planner.report.map_html import render_map_html
     from gcs_planner.report.map_layers import plan_map, sorties_map
-    from gcs_planner.report.plots import route_png
     from gcs_planner.report.summary_json import flight_time_entry, plan_summary, sorties_entry
 
     autopilot = opts["autopilot"]
-    mopts = mission_from_args(opts, autopilot)
-    check_options(opts)
-    check_set(output, PLAN_OUTPUTS)
     planned = plan_from_args(field, opts)
     echo_warnings(planned.warnings)
     mission = build_mission(planned.route, mopts, autopilot)
     _echo_mission_notes(mission, mopts)
     fm = fleet_from_args(planned, mopts, autopilot, opts)
     if fm is not None:
-        _write_fleet(field, output, planned, mission, fm)
+        _write_fleet(field, output, planned, mission, fm, painter)
         return
     sm = sorties_from_args(planned, mopts, autopilot, opts)
     route = planned.route
     if sm is not None and sm.split is None:  # one mission: the tour, or re-ordered to fit the battery
         mission, route = sm.missions[0], sm.routes[0]
+    split = sm is not None and sm.split is not None
+    painter.ask("route_png", planned.plan, sorties=sm.split.plans if split else ())  # drawn meanwhile
     summary = plan_summary(
         planned.plan,
         planned.safety,
@@ -113,7 +123,6 @@ def plan(
     summary["fence_omitted"] = list(mission.fence_omitted)
     if sm is not None:
         summary.update(sorties_entry(sm))
-    split = sm is not None and sm.split is not None
     outputs: dict[str, str | bytes] = {
         "route.geojson": write_sorties_geojson(sm.routes, choice=planned.choice)
         if split
@@ -122,13 +131,13 @@ def plan(
     }
     if split:
         outputs.update({f"mission-{k}.plan": write_plan(m) for k, m in enumerate(sm.missions, 1)})
-        outputs["route.png"] = route_png(planned.plan, sorties=sm.split.plans)
         page = sorties_map(planned, sm.routes, sm.missions[0], f"{field.stem}: {len(sm.missions)} sorties")
     else:
         outputs["mission.plan"] = write_plan(mission)
-        outputs["route.png"] = route_png(planned.plan)
         page = plan_map(planned, mission, f"{field.stem}: plan")
-    outputs["map.html"] = render_map_html(page)
+    html = render_map_html(page)
+    outputs["route.png"] = painter.picture()
+    outputs["map.html"] = html
     check_set(output, tuple(outputs))
     write_set(output, outputs)
     stale = drop_stale_missions(output, tuple(outputs))
@@ -140,7 +149,7 @@ def plan(
     typer.echo(f"wrote {output}/{', '.join(outputs)}")
 
 
-def _write_fleet(field: Path, output: Path, planned: Any, whole: Any, fm: Any) -> None:
+def _write_fleet(field: Path, output: Path, planned: Any, whole: Any, fm: Any, painter: Painter) -> None:
     """plan --vehicles K: mission-v<k>[-<s>].plan, route.geojson tagged by vehicle (and sortie)."""
     import json
 
@@ -149,10 +158,17 @@ def _write_fleet(field: Path, output: Path, planned: Any, whole: Any, fm: Any) -
     from gcs_planner.mission.route_geojson import write_sorties_geojson
     from gcs_planner.report.map_html import render_map_html
     from gcs_planner.report.map_layers import sorties_map
-    from gcs_planner.report.plots import route_png
     from gcs_planner.report.summary_json import fleet_entry, flight_time_entry, plan_summary
 
     tags, labels = fm.route_tags(), fm.route_labels()
+    plans = [p for ps in fm.plan.plans for p in ps]
+    painter.ask(
+        "route_png",
+        planned.plan,
+        title=f"{len(fm.routes)} vehicles, makespan {fm.makespan_s:.0f} s",
+        sorties=plans,
+        labels=labels,
+    )
     summary = plan_summary(
         planned.plan,
         planned.safety,
@@ -169,17 +185,12 @@ def _write_fleet(field: Path, output: Path, planned: Any, whole: Any, fm: Any) -
     }
     missions = [m for ms in fm.missions for m in ms]
     outputs.update({name: write_plan(m) for name, m in zip(fm.file_names(), missions, strict=True)})
-    plans = [p for ps in fm.plan.plans for p in ps]
-    outputs["route.png"] = route_png(
-        planned.plan,
-        title=f"{len(fm.routes)} vehicles, makespan {fm.makespan_s:.0f} s",
-        sorties=plans,
-        labels=labels,
-    )
     page = sorties_map(
         planned, routes, missions[0], f"{field.stem}: {len(fm.routes)} vehicles", groups=labels
     )
-    outputs["map.html"] = render_map_html(page)
+    html = render_map_html(page)
+    outputs["route.png"] = painter.picture()
+    outputs["map.html"] = html
     check_set(output, tuple(outputs))
     write_set(output, outputs)
     stale = drop_stale_missions(output, tuple(outputs))

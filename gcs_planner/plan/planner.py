@@ -28,6 +28,7 @@ from gcs_planner.field.grid import Grid
 from gcs_planner.field.nodes import node_points
 from gcs_planner.field.scene import Scene
 from gcs_planner.path.legs import LegCache, Legs, compute_legs, pair_lengths
+from gcs_planner.plan.result import Plan
 from gcs_planner.route import Route, RouteOptions, refine_route, solve_route
 
 PathPlanner = Literal["grid", "visibility"]
@@ -87,39 +88,6 @@ class PlanCache:
         if got is None:
             got = self._routes[key] = solve_route(dist, 0, finish, options, initial)
         return got
-
-
-@dataclass(frozen=True, eq=False)
-class Plan:
-    """A planned route in ENU. Checkpoint arrays are indexed like `scene.points`."""
-
-    scene: Scene
-    grid: Grid | None  # None: the visibility planner needs no grid
-    order: np.ndarray  # checkpoint indices in visiting order
-    visit_xy: np.ndarray  # (n, 2) the point flown to for each checkpoint
-    relocated: np.ndarray  # (n,) bool
-    widened: np.ndarray  # (n,) bool: no free point within R, the search went wider
-    offset_m: np.ndarray  # (n,) distance from the checkpoint to the point flown to
-    coverage_loss_pct: np.ndarray  # (n,)
-    path: np.ndarray  # (k, 2) start -> finish polyline
-    visit_vertex: np.ndarray  # (n,) index into `path` where each checkpoint is visited
-    length_m: float
-    straight_line_tour_m: float
-    straight_line_order: np.ndarray  # checkpoint indices of the straight-line TSP (obstacles ignored)
-    paper_mode_length_m: float | None
-    search_radius_m: float
-    d_weight: float
-    cp_rounds_used: int
-    planning_time_s: float
-    seed: int
-
-    @property
-    def mean_coverage_loss_pct(self) -> float:
-        return float(self.coverage_loss_pct.mean()) if len(self.coverage_loss_pct) else 0.0
-
-    @property
-    def worst_coverage_loss_pct(self) -> float:
-        return float(self.coverage_loss_pct.max()) if len(self.coverage_loss_pct) else 0.0
 
 
 def euclidean(points: np.ndarray) -> np.ndarray:

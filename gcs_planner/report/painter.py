@@ -32,7 +32,7 @@ class Painter:
         if helper is None:
             helper = "matplotlib" not in sys.modules
         self._proc: subprocess.Popen[bytes] | None = None
-        if helper:
+        if helper and sys.executable:  # an embedded interpreter has no executable to start
             try:
                 self._proc = subprocess.Popen(
                     [sys.executable, "-m", __name__],

@@ -69,3 +69,25 @@ def test_a_helper_only_where_matplotlib_is_not_yet_imported(preload: str, helper
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == str(helper)
+
+
+@pytest.mark.parametrize("kind", ["sorties", "fleet"])
+def test_the_helper_draws_sorties_and_fleets(s2_planned: Any, kind: str) -> None:
+    """Sortie and vehicle plans pickle to the helper too (a failure would only fall back)."""
+    from gcs_planner.mission import MissionOptions
+
+    if kind == "sorties":
+        from gcs_planner.mission.sorties import plan_sortie_missions
+
+        split = plan_sortie_missions(s2_planned, MissionOptions(), "px4", 400.0).split
+        assert split is not None and len(split.plans) > 1
+        plans = list(split.plans)
+    else:
+        from gcs_planner.mission.fleet import plan_fleet_missions
+
+        fm = plan_fleet_missions(s2_planned, MissionOptions(), "px4", 2)
+        plans = [p for ps in fm.plan.plans for p in ps]
+    with Painter(helper=True) as painter:
+        got = painter.draw("route_png", s2_planned.plan, sorties=plans)
+    assert painter.drawn_by_helper
+    assert got == plots.route_png(s2_planned.plan, sorties=plans)

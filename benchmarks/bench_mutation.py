@@ -66,6 +66,7 @@ MODULES: dict[str, list[str]] = {
         M + "test_formats.py",
     ],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
+    "gcs_planner/vehicle/upload.py": [V + "test_transfer_units.py"],
     "gcs_planner/mission/qgc_plan.py": [
         M + "test_plan_reader.py",
         M + "test_formats.py",
@@ -90,7 +91,8 @@ MODULES: dict[str, list[str]] = {
     "gcs_planner/field/geojson.py": [F + "test_error_prefix.py", "tests/cli/test_bad_input_cli.py"],
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
-# the abort commands, their confirmation and the link-loss accounting; geojson.py's the error
+# the abort commands, their confirmation, the link-loss accounting and what makes a flight
+# completed (its mission's end reached, else the failsafe named); upload.py's the missed line; geojson.py's the error
 # messages that name a feature. fence.py's: what decides that every obstacle is held, off the path,
 # in a store that fits (fit_fence, its candidate and merged zones, the store formula, the module's
 # store sizes and clearances as None); left out for time: the order of the coarsening steps
@@ -104,7 +106,10 @@ ONLY: dict[str, tuple[str | None, ...]] = {
         "_abort",
         "_link",
         "close_open_loss",
+        "mission_ended",
+        "landed_early",
     ),
+    "gcs_planner/vehicle/upload.py": ("missed_note",),
     "gcs_planner/mission/fence.py": (
         None,
         "fence_cost",

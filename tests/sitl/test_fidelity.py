@@ -84,8 +84,9 @@ KNOWN: dict[str, dict[str, Any]] = {
         "flight_tolerance": 0.25,
         # The parts before the end, each within what the real one spread over 6 flights:
         # arming -> takeoff reached 7.6-9.5 s (bundled 8.6), the 15 m leg to the 2 m radius
-        # 5.7-6.2 s (bundled 5.65).
-        "phase_tolerance_s": {"takeoff_s": 1.5, "leg_s": 1.0},
+        # 5.7-6.2 s (bundled 5.65), and 6.50 s in a CI run of 2026-12-17 (two test workers beside
+        # it; bundled 5.50): the real one reports the item reached with its next stream update.
+        "phase_tolerance_s": {"takeoff_s": 1.5, "leg_s": 1.5},
         "may_halve": False,
         # The real PX4 queues MISSION_ITEM_REACHED and sends the newest from its next stream
         # update: the fly-through waypoint before an RTL item, done in the same instant, came

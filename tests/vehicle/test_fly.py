@@ -35,7 +35,7 @@ from gcs_planner.mission import MissionOptions, build_mission
 from gcs_planner.plan.flight_time import VehicleLimits
 from gcs_planner.vehicle.display import FlightStatus
 from gcs_planner.vehicle.flight_report import ref_from_route
-from gcs_planner.vehicle.fly import FlyOptions, fly_mission
+from gcs_planner.vehicle.fly import FlyOptions, _Watch, fly_mission
 
 ABORT = {
     ("ardupilot", "rtl"): AP_RTL,
@@ -514,3 +514,54 @@ def test_landed_means_on_the_ground_and_disarmed() -> None:
     log, _ = fly(v, "rtl", interrupt=lambda veh: veh.in_air, delay_s=0.5, abort_timeout_s=1.0)
     assert log.outcome.abort_detail.endswith("; NOT yet landed (stopped watching)")
     assert not log.outcome.abort_confirmed
+
+
+def _watched(current: int, total: int, end: int, texts: tuple[str, ...] = ()) -> SimpleNamespace:
+    """What `_Watch.mission_ended` and `landed_early` read: the progress seen, the end item, texts."""
+    outcome = SimpleNamespace(max_progress=(current, total), statustext=list(texts))
+    return SimpleNamespace(log=SimpleNamespace(outcome=outcome), ref=SimpleNamespace(phase_seqs=(2, end)))
+
+
+@pytest.mark.parametrize(
+    ("current", "total", "end", "ended"),
+    [
+        (12, 12, 11, True),  # PX4: past the last item
+        (13, 12, 11, True),  # past it, however far
+        (13, 12, -1, True),  # ... with no end item known
+        (1, 1, -1, True),  # a one-item mission done, no end item known
+        (11, 12, 11, True),  # on its end item (RTL)
+        (12, 13, 12, True),  # ArduCopter stays on its LAND item
+        (12, 14, 11, True),  # past the end item, short of the last
+        (1, 3, 1, True),  # an end item at seq 1 counts like any other
+        (10, 12, 11, False),  # one short of the end item
+        (11, 13, 12, False),
+        (0, 5, 0, False),  # seq 0 is never an end item: not there yet
+        (3, 12, -1, False),  # no end item known: only the last item ends it
+        (0, 0, -1, False),  # no progress reported at all
+        (0, 0, 0, False),
+    ],
+)
+def test_the_mission_ends_at_its_end_item_or_past_its_last(
+    current: int, total: int, end: int, ended: bool
+) -> None:
+    assert _Watch.mission_ended(_watched(current, total, end)) is ended  # type: ignore[arg-type]
+
+
+def test_an_early_landing_names_the_first_failsafe_else_the_last_alarm() -> None:
+    def early(current: int, total: int, *texts: str) -> str:
+        return _Watch.landed_early(_watched(current, total, 11, texts))  # type: ignore[arg-type]
+
+    before = "the vehicle landed at mission item 3 of 12, before its mission ended"
+    failsafe = ("INFO: Armed", "WARNING: Battery Failsafe", "CRITICAL: PreArm: Battery failsafe")
+    assert early(3, 12, *failsafe) == f"{before}; the vehicle said 'WARNING: Battery Failsafe'"
+    alarms = (
+        "CRITICAL: first alarm",
+        "INFO: landing",
+        "ALERT: second",
+        "EMERGENCY: third: detail",
+        "INFO: x",
+    )
+    assert early(3, 12, *alarms) == f"{before}; the vehicle said 'EMERGENCY: third: detail'"
+    assert early(3, 12, "  CRITICAL: padded  ") == f"{before}; the vehicle said 'CRITICAL: padded'"
+    assert early(3, 12, "INFO: Landing detected", "WARNING: not an alarm") == before
+    assert early(0, 0) == "the vehicle landed with no mission progress reported, before its mission ended"

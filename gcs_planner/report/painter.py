@@ -60,13 +60,19 @@ class Painter:
             raise RuntimeError("a Painter draws one picture")
         self._request = (name, args, kwargs)
         proc = self._proc
-        if proc is not None:
-            self._reader = threading.Thread(target=self._exchange, args=(proc,), daemon=True)
-            self._reader.start()
-
-    def _exchange(self, proc: subprocess.Popen[bytes]) -> None:
+        if proc is None:
+            return
         try:
-            out, _ = proc.communicate(pickle.dumps(self._request), timeout=DRAW_TIMEOUT_S)
+            request = pickle.dumps(self._request)
+        except Exception:  # something in it does not pickle: drawn here instead
+            self.close()
+            return
+        self._reader = threading.Thread(target=self._exchange, args=(proc, request), daemon=True)
+        self._reader.start()
+
+    def _exchange(self, proc: subprocess.Popen[bytes], request: bytes) -> None:
+        try:
+            out, _ = proc.communicate(request, timeout=DRAW_TIMEOUT_S)
         except (OSError, ValueError, subprocess.TimeoutExpired):
             return
         if proc.returncode == 0:

@@ -91,3 +91,12 @@ def test_the_helper_draws_sorties_and_fleets(s2_planned: Any, kind: str) -> None
         got = painter.draw("route_png", s2_planned.plan, sorties=plans)
     assert painter.drawn_by_helper
     assert got == plots.route_png(s2_planned.plan, sorties=plans)
+
+
+def test_a_request_that_does_not_pickle_is_drawn_here(s2_planned: Any) -> None:
+    with Painter(helper=True) as painter:
+        got = painter.draw(
+            "route_png", s2_planned.plan, title=f"{len(s2_planned.plan.order)}", labels=(lambda: 0,)
+        )
+    assert not painter.drawn_by_helper and painter._proc is None
+    assert got == plots.route_png(s2_planned.plan, title="50", labels=(lambda: 0,))

@@ -193,6 +193,10 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, "(cm >> 24) & 0xFF", "BitAnd_Mod"): "x % 255 is x & 255 for 0 <= x < 255, and no PX4 sub "
     "mode is 255",
     (FLY, 'action == "hold"', "Eq_LtE"): "of rtl, land and hold only 'hold' is <= 'hold'",
+    (FLY, "total > 0 and (current", "Gt_NotEq"): "a mission's item count is never negative: != 0 and > 0 "
+    "are one test",
+    (FLY, 't.split(":", 1)', "NumberReplacer"): "the first piece of a split is the same for any maxsplit "
+    "of 1 or more (maxsplit 0 is killed)",
     (FLY, "not self.s.connected and self.s.lost_since", "ReplaceAndWithOr"): "connected and lost_since "
     "change together (lost: False and a time; back: True and None), so either test alone decides",
     (FENCE, "if c.area > 0 else 0.0", ""): "the zone is max(h, r): r, the area radius of the bounding "

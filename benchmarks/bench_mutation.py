@@ -91,11 +91,11 @@ MODULES: dict[str, list[str]] = {
     "gcs_planner/field/geojson.py": [F + "test_error_prefix.py", "tests/cli/test_bad_input_cli.py"],
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
-# the abort commands, their confirmation, the link-loss accounting and what makes a flight
-# completed (its mission's end reached, else the failsafe named); upload.py's the missed line; geojson.py's the error
-# messages that name a feature. fence.py's: what decides that every obstacle is held, off the path,
-# in a store that fits (fit_fence, its candidate and merged zones, the store formula, the module's
-# store sizes and clearances as None); left out for time: the order of the coarsening steps
+# the abort commands, their confirmation, the link-loss accounting and what makes a flight completed
+# (its mission's end reached, else the failsafe named); upload.py's the missed line; geojson.py's
+# the error messages that name a feature. fence.py's: what decides that every obstacle is held, off
+# the path, in a store that fits (fit_fence, its candidate and merged zones, the store formula, the
+# module's store sizes and clearances as None); left out for time: the order of the coarsening steps
 # (`_coarsened`), the zones' own cost and total, and `zone_ring` (the circles drawn as rings).
 # build.py's: the items and end actions and the fence and rally items; left out for time: the checks
 # of a malformed GeoRoute (`_check_route`, a planner bug) and the warning lines (`*_notes`).

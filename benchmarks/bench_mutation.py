@@ -137,6 +137,7 @@ ONLY: dict[str, tuple[str | None, ...]] = {
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
+UPLOAD = "gcs_planner/vehicle/upload.py"
 GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
 BUILD = "gcs_planner/mission/build.py"
 WAYPOINTS = "gcs_planner/mission/waypoints.py"
@@ -193,6 +194,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, "(cm >> 24) & 0xFF", "BitAnd_Mod"): "x % 255 is x & 255 for 0 <= x < 255, and no PX4 sub "
     "mode is 255",
     (FLY, 'action == "hold"', "Eq_LtE"): "of rtl, land and hold only 'hold' is <= 'hold'",
+    (UPLOAD, 'c["status"] == "missed"', "Eq_LtE"): "the other statuses, reached and unverified, sort "
+    "after missed: <= 'missed' and == 'missed' pick the same checkpoints",
     (FLY, "total > 0 and (current", "Gt_NotEq"): "a mission's item count is never negative: != 0 and > 0 "
     "are one test",
     (FLY, 't.split(":", 1)', "NumberReplacer"): "the first piece of a split is the same for any maxsplit "

@@ -210,3 +210,8 @@ def test_the_missed_line_names_three_and_counts_the_rest_never_the_unverified() 
         "flight completed, but 5 checkpoint(s) missed by the flown track: M1 (closest 4.0 m > 2.0 m), "
         "M2 (closest 5.0 m > 2.0 m), M3 (closest 6.0 m > 2.0 m) and 2 more"
     )
+    head = "M1 (closest 4.0 m > 2.0 m), M2 (closest 5.0 m > 2.0 m), M3 (closest 6.0 m > 2.0 m)"
+    assert missed_note({"checkpoints": cps[:5]}).endswith(f"missed by the flown track: {head}")  # 3: all
+    assert missed_note({"checkpoints": cps[:3]}).endswith(": M1 (closest 4.0 m > 2.0 m)")  # 1 of them
+    cps += [cp(f"M{k}", "missed", 3.0 + k) for k in range(6, 8)]
+    assert missed_note({"checkpoints": cps}).endswith(f"{head} and 4 more")

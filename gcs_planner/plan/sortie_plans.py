@@ -30,8 +30,11 @@ from gcs_planner.route import RouteOptions, solve_route
 NEIGHBOURS = 8  # checkpoints a relocation or swap may move next to
 # generations without a better order before a sortie's re-ordering stops (unless the options set
 # one): a sortie of a few dozen checkpoints, started from a good order, settles within a few; on the
-# estate 60, 150, 300 and the default (500) give the same sorties, 2.7 s -> 1.6 s
-REORDER_STALL = 60
+# estate 60, 150, 300 and the default (500) give the same sorties, 2.7 s -> 1.6 s; 30 gives the same
+# sorties as 60 on the estate and the generated 300-checkpoint field (7 endurances and dialects) and
+# fleets of 2-4 within 0.25 % of their makespan (one of 12 longer, two 1 s shorter), re-orders 40 %
+# faster (0.16 -> 0.10 s of the estate's sorties)
+REORDER_STALL = 30
 
 
 @dataclass(frozen=True, eq=False)

@@ -174,6 +174,9 @@ def _merged(a: _Zone, b: _Zone, shapes: _FieldShapes, line: BaseGeometry, need: 
     return None
 
 
+_Members = tuple[int, ...]  # a zone's obstacles: its name (each obstacle is in exactly one zone)
+
+
 def _merge_neighbours(
     zones: list[_Zone], fixed: tuple[int, int], store: FenceStore, shapes: _FieldShapes, line: BaseGeometry
 ) -> list[_Zone]:
@@ -182,49 +185,41 @@ def _merge_neighbours(
 
     A pair's merge depends only on its two zones, and a zone's best pair only on its neighbours,
     so a zone whose 5 nearest are the ones of the round before keeps its best pair: a round
-    re-prices the zones next to the last merge, not every pair. Zones are named by a number of
-    their own (a merge names a new one), so that a round finds them in one array comparison."""
-    uid = list(range(len(zones)))
-    fresh, names = len(zones), 2 * len(zones)  # n - 1 merges at most, each naming one zone
-    kept_near = np.full((names, 5), -1, dtype=np.int64)  # the 5 nearest a zone's best was priced on
-    saved_of = np.full(names, -np.inf)  # what that best saves (-inf: no merge saves anything)
-    partner_of: dict[int, tuple[int, _Zone]] = {}
-    merges: dict[tuple[int, int], _Zone | None] = {}
+    re-prices the zones next to the last merge, not every pair."""
+    merges: dict[tuple[_Members, _Members], _Zone | None] = {}
+    best_of: dict[_Members, tuple[tuple[_Members, ...], tuple[int, _Members, _Zone] | None]] = {}
     while _over(_total(zones, fixed), store) and len(zones) > 1:
+        best: tuple[int, int, int, _Zone] | None = None
         centres = np.array([z.centre() for z in zones])
         nearest = np.argsort(
             np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1)), axis=1
-        )[:, 1:6]
-        ids = np.asarray(uid, dtype=np.int64)
-        near_ids = np.full((len(zones), 5), -1, dtype=np.int64)
-        near_ids[:, : nearest.shape[1]] = ids[nearest]
-        for a in np.flatnonzero((kept_near[ids] != near_ids).any(axis=1)).tolist():
-            za, ua = zones[a], uid[a]
-            mine: tuple[int, int, _Zone] | None = None
-            for b in nearest[a].tolist():
-                zb, key = zones[b], (ua, uid[b])
-                if key not in merges:
-                    need = min(FENCE_CLEARANCE_M, min(za.gap_m, zb.gap_m))
-                    merges[key] = _merged(za, zb, shapes, line, need)
-                m = merges[key]
-                if m is None:
-                    continue
-                saved = za.cost()[0] + zb.cost()[0] - m.cost()[0]
-                if saved > 0 and (mine is None or saved > mine[0]):
-                    mine = (saved, uid[b], m)
-            kept_near[ua] = near_ids[a]
-            saved_of[ua] = -np.inf if mine is None else mine[0]
-            if mine is not None:
-                partner_of[ua] = (mine[1], mine[2])
-        gains = saved_of[ids]
-        a = int(np.argmax(gains))  # the first of the largest, in zone order
-        if not np.isfinite(gains[a]):
+        )
+        keys = [tuple(z.members) for z in zones]
+        for a, za in enumerate(zones):
+            near = nearest[a, 1:6].tolist()
+            ids = tuple(keys[b] for b in near)
+            kept = best_of.get(keys[a])
+            if kept is None or kept[0] != ids:
+                mine: tuple[int, _Members, _Zone] | None = None
+                for b in near:
+                    zb, key = zones[b], (keys[a], keys[b])
+                    if key not in merges:
+                        need = min(FENCE_CLEARANCE_M, min(za.gap_m, zb.gap_m))
+                        merges[key] = _merged(za, zb, shapes, line, need)
+                    m = merges[key]
+                    if m is None:
+                        continue
+                    saved = za.cost()[0] + zb.cost()[0] - m.cost()[0]
+                    if saved > 0 and (mine is None or saved > mine[0]):
+                        mine = (saved, keys[b], m)
+                kept = best_of[keys[a]] = (ids, mine)
+            mine = kept[1]
+            if mine is not None and (best is None or mine[0] > best[0]):
+                best = (mine[0], a, near[ids.index(mine[1])], mine[2])
+        if best is None:
             break
-        partner, m = partner_of[uid[a]]
-        b = uid.index(partner)
+        _, a, b, m = best
         zones = [z for k, z in enumerate(zones) if k not in (a, b)] + [m]
-        uid = [u for k, u in enumerate(uid) if k not in (a, b)] + [fresh]
-        fresh += 1
     return zones
 
 

@@ -66,7 +66,7 @@ MODULES: dict[str, list[str]] = {
         M + "test_formats.py",
     ],
     "gcs_planner/vehicle/fly.py": [V + "test_fly.py"],
-    "gcs_planner/vehicle/upload.py": [V + "test_transfer_units.py"],
+    "gcs_planner/vehicle/flight_report.py": [V + "test_transfer_units.py"],
     "gcs_planner/mission/qgc_plan.py": [
         M + "test_plan_reader.py",
         M + "test_formats.py",
@@ -92,7 +92,7 @@ MODULES: dict[str, list[str]] = {
 }
 # module -> the functions mutated (the room's own code; None: the whole module). fly.py's rooms are
 # the abort commands, their confirmation, the link-loss accounting and what makes a flight completed
-# (its mission's end reached, else the failsafe named); upload.py's the missed line; geojson.py's
+# (its mission's end reached, else the failsafe named); flight_report.py's the missed line; geojson.py's
 # the error messages that name a feature. fence.py's: what decides that every obstacle is held, off
 # the path, in a store that fits (fit_fence, its candidate and merged zones, the store formula, the
 # module's store sizes and clearances as None); left out for time: the order of the coarsening steps
@@ -109,7 +109,7 @@ ONLY: dict[str, tuple[str | None, ...]] = {
         "mission_ended",
         "landed_early",
     ),
-    "gcs_planner/vehicle/upload.py": ("missed_note",),
+    "gcs_planner/vehicle/flight_report.py": ("missed_note", "_missed", "_closest"),
     "gcs_planner/mission/fence.py": (
         None,
         "fence_cost",
@@ -137,7 +137,7 @@ ONLY: dict[str, tuple[str | None, ...]] = {
 # (module, a substring of the mutated source line, operator) -> why the mutant is equivalent
 SAFETY, STORED = "gcs_planner/plan/safety.py", "gcs_planner/vehicle/stored.py"
 TRANSFER, FLY = "gcs_planner/vehicle/transfer.py", "gcs_planner/vehicle/fly.py"
-UPLOAD = "gcs_planner/vehicle/upload.py"
+REPORT = "gcs_planner/vehicle/flight_report.py"
 GEOJSON, FENCE = "gcs_planner/field/geojson.py", "gcs_planner/mission/fence.py"
 BUILD = "gcs_planner/mission/build.py"
 WAYPOINTS = "gcs_planner/mission/waypoints.py"
@@ -194,7 +194,7 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FLY, "(cm >> 24) & 0xFF", "BitAnd_Mod"): "x % 255 is x & 255 for 0 <= x < 255, and no PX4 sub "
     "mode is 255",
     (FLY, 'action == "hold"', "Eq_LtE"): "of rtl, land and hold only 'hold' is <= 'hold'",
-    (UPLOAD, 'c["status"] == "missed"', "Eq_LtE"): "the other statuses, reached and unverified, sort "
+    (REPORT, 'c["status"] == "missed"', "Eq_LtE"): "the other statuses, reached and unverified, sort "
     "after missed: <= 'missed' and == 'missed' pick the same checkpoints",
     (FLY, "total > 0 and (current", "Gt_NotEq"): "a mission's item count is never negative: != 0 and > 0 "
     "are one test",

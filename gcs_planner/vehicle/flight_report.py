@@ -420,6 +420,25 @@ def _line(xy: np.ndarray) -> LineString | None:
     return LineString(xy)
 
 
+def _missed(report: dict[str, Any]) -> list[dict[str, Any]]:
+    return [c for c in report["checkpoints"] if c["status"] == "missed"]
+
+
+def _closest(c: dict[str, Any]) -> str:
+    return f"closest {c['closest_m']} m > {c['acceptance_radius_m']} m"
+
+
+def missed_note(report: dict[str, Any], shown: int = 3) -> str:
+    """One line naming the checkpoints the track never came within the radius of ('' if none);
+    'unverified' ones (passed in a link loss) are not counted: nothing says they were missed."""
+    missed = _missed(report)
+    if not missed:
+        return ""
+    named = ", ".join(f"{c['name']} ({_closest(c)})" for c in missed[:shown])
+    more = f" and {len(missed) - shown} more" if len(missed) > shown else ""
+    return f"flight completed, but {len(missed)} checkpoint(s) missed by the flown track: {named}{more}"
+
+
 def report_lines(report: dict[str, Any]) -> list[str]:
     """The human-readable summary printed after a flight."""
     status = (
@@ -436,9 +455,8 @@ def report_lines(report: dict[str, Any]) -> list[str]:
     ]
     if report["checkpoints_unverified"]:
         lines.append(f"  {report['checkpoints_unverified']} unverified: no track while the link was lost")
-    missed = [c for c in report["checkpoints"] if c["status"] == "missed"]
-    for c in missed[:10]:
-        lines.append(f"  missed {c['name']}: closest {c['closest_m']} m > {c['acceptance_radius_m']} m")
+    for c in _missed(report)[:10]:
+        lines.append(f"  missed {c['name']}: {_closest(c)}")
     lines.append(f"max cross-track distance from the planned path: {report['max_cross_track_m']} m")
     ob = report["obstacles_entered"]
     lines.append(

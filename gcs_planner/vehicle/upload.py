@@ -296,7 +296,7 @@ async def launch(
 ) -> UploadResult:
     """Re-verify what the vehicle holds, arm, fly, watch to the landing, report."""
     from gcs_planner.vehicle.battery import endurance_warning
-    from gcs_planner.vehicle.flight_report import build_report, report_lines
+    from gcs_planner.vehicle.flight_report import build_report, missed_note, report_lines
     from gcs_planner.vehicle.fly import FlyOptions, fly_mission
     from gcs_planner.vehicle.transfer import clear_all, verify_held
 
@@ -348,19 +348,6 @@ async def launch(
         code = 4  # the mission ended, but a checkpoint's photo was not taken where it was planned
         echo(f"error: {missed}")
     return UploadResult(code, prep.verification, report, out_dir, log.track)
-
-
-def missed_note(report: dict[str, Any], shown: int = 3) -> str:
-    """One line naming the checkpoints the track never came within the radius of ('' if none);
-    'unverified' ones (passed in a link loss) are not counted: nothing says they were missed."""
-    missed = [c for c in report["checkpoints"] if c["status"] == "missed"]
-    if not missed:
-        return ""
-    named = ", ".join(
-        f"{c['name']} (closest {c['closest_m']} m > {c['acceptance_radius_m']} m)" for c in missed[:shown]
-    )
-    more = f" and {len(missed) - shown} more" if len(missed) > shown else ""
-    return f"flight completed, but {len(missed)} checkpoint(s) missed by the flown track: {named}{more}"
 
 
 def _airborne_s(track: list[Any]) -> float:

@@ -106,6 +106,13 @@ def test_a_mission_changed_behind_the_tools_back_is_caught(vehicle_sitl, route):
     assert len(changed) == 1 and changed[0].startswith(f"mission item {k}: z expected"), changed
 
 
+def _upload_sitl(field: Path, kind: str, out: Path) -> subprocess.CompletedProcess[str]:
+    """`gcs-plan upload FIELD --sitl KIND`, as a user types it, the record in `out`."""
+    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(field), "--sitl", kind, "--no-live"]
+    cmd += ["-o", str(out)]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
+
+
 def _starved(record: Path) -> bool:
     """PX4 SIH said its simulated sensors missed their deadlines: its own fault, not the mission's."""
     flight = record / "flight.json"
@@ -120,9 +127,7 @@ def test_a_bundled_field_flies_end_to_end(kind, tmp_path):
     _needs(kind)
     for attempt in (1, 2):
         out = tmp_path / f"rec-{attempt}"
-        cmd = [sys.executable, "-m", "gcs_planner", "upload", str(FIG5), "--sitl", kind, "--no-live"]
-        cmd += ["-o", str(out)]
-        res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
+        res = _upload_sitl(FIG5, kind, out)
         if attempt == 1 and res.returncode == 4 and _starved(out):
             continue  # the judge broke down, not the tool: say nothing about the tool, fly again
         break
@@ -157,9 +162,7 @@ def test_a_field_with_a_finish_lands_there_and_completes(kind, tmp_path):
     field = tmp_path / "finish.geojson"
     field.write_text(json.dumps(doc))
     out = tmp_path / "rec"
-    cmd = [sys.executable, "-m", "gcs_planner", "upload", str(field), "--sitl", kind, "--no-live"]
-    cmd += ["-o", str(out)]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=dict(os.environ))
+    res = _upload_sitl(field, kind, out)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     flight = json.loads((out / "flight.json").read_text())
     assert flight["completed"] and flight["all_checkpoints_reached"]

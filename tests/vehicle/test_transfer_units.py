@@ -198,7 +198,7 @@ def test_arming_needs_a_position() -> None:
 
 
 def test_the_missed_line_names_three_and_counts_the_rest_never_the_unverified() -> None:
-    from gcs_planner.vehicle.upload import missed_note
+    from gcs_planner.vehicle.flight_report import missed_note
 
     def cp(name: str, status: str, closest: float) -> dict[str, object]:
         return {"name": name, "status": status, "closest_m": closest, "acceptance_radius_m": 2.0}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
+import threading
 from collections.abc import Callable
 from functools import wraps
 from typing import Any, TypeVar
@@ -62,6 +64,31 @@ def handle_sigterm() -> None:
 
     with contextlib.suppress(ValueError, AttributeError):  # not the main thread / no SIGTERM
         signal.signal(signal.SIGTERM, raise_terminated)
+        if sys.unraisablehook is not _redeliver_swallowed:
+            _PREVIOUS_HOOK.append(sys.unraisablehook)
+            sys.unraisablehook = _redeliver_swallowed
+
+
+_PREVIOUS_HOOK: list[Callable[[Any], object]] = []
+REDELIVER_S = 0.01
+
+
+def _redeliver_swallowed(unraisable: Any) -> None:
+    """A signal handler runs between any two bytecodes, so its exception may land in a weakref
+    callback or a `__del__` (an import's module-lock callback, in one CI run), where Python prints
+    and drops it and the command goes on. Send the signal again to the main thread from a timer
+    thread, so that the handler runs once more outside the hook (a real signal, not a flag, so that
+    a blocking call in the main thread is interrupted too)."""
+    exc = unraisable.exc_value
+    if not isinstance(exc, KeyboardInterrupt):
+        _PREVIOUS_HOOK[0](unraisable)
+        return
+    signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+    main = threading.main_thread().ident
+    assert main is not None
+    timer = threading.Timer(REDELIVER_S, signal.pthread_kill, args=(main, signum))
+    timer.daemon = True
+    timer.start()
 
 
 MAX_LINE = 1000

@@ -188,16 +188,14 @@ def _merge_neighbours(
     re-prices the zones next to the last merge, not every pair."""
     merges: dict[tuple[_Members, _Members], _Zone | None] = {}
     best_of: dict[_Members, tuple[tuple[_Members, ...], tuple[int, _Members, _Zone] | None]] = {}
+    centres = np.array([z.centre() for z in zones]).reshape(-1, 2)
+    dist = np.hypot(centres[:, None, 0] - centres[None, :, 0], centres[:, None, 1] - centres[None, :, 1])
     while _over(_total(zones, fixed), store) and len(zones) > 1:
         best: tuple[int, int, int, _Zone] | None = None
-        centres = np.array([z.centre() for z in zones])
-        nearest = np.argsort(
-            np.hypot(*(centres[:, None, :] - centres[None, :, :]).transpose(2, 0, 1)), axis=1
-        )
+        nearest = np.argsort(dist, axis=1)
         keys = [tuple(z.members) for z in zones]
-        for a, za in enumerate(zones):
-            near = nearest[a, 1:6].tolist()
-            ids = tuple(keys[b] for b in near)
+        for a, (za, near) in enumerate(zip(zones, nearest[:, 1:6].tolist(), strict=True)):
+            ids = tuple(map(keys.__getitem__, near))
             kept = best_of.get(keys[a])
             if kept is None or kept[0] != ids:
                 mine: tuple[int, _Members, _Zone] | None = None
@@ -220,6 +218,12 @@ def _merge_neighbours(
             break
         _, a, b, m = best
         zones = [z for k, z in enumerate(zones) if k not in (a, b)] + [m]
+        # the distances between the zones' centres follow the list: a and b out, m at the end
+        centres = np.vstack([np.delete(centres, (a, b), axis=0), m.centre()])
+        mx, my = m.centre()
+        row = np.hypot(centres[:-1, 0] - mx, centres[:-1, 1] - my)
+        dist = np.delete(np.delete(dist, (a, b), axis=0), (a, b), axis=1)
+        dist = np.block([[dist, row[:, None]], [row[None, :], np.zeros((1, 1))]])
     return zones
 
 
@@ -333,14 +337,19 @@ def fit_fence(
             omitted += [names[i] for i in dropped.members]
     polygons: list[FenceZone] = []
     circles: list[FenceZone] = []
-    for z in sorted(zones, key=lambda z: min(z.members)):
+    zones.sort(key=lambda z: min(z.members))
+    # every zone's points in one projection (one per zone was most of a small fence's time)
+    rings = [
+        np.array([z.circle[:2]]) if z.circle is not None else np.asarray(z.shape.exterior.coords)[:-1]
+        for z in zones
+    ]
+    ends = np.cumsum([len(r) for r in rings])
+    lls = np.split(frame.latlon(np.vstack(rings)), ends[:-1]) if rings else []
+    for z, ll in zip(zones, lls, strict=True):
         if z.circle is not None:
-            cx, cy, r = z.circle
-            lat, lon = frame.latlon(np.array([[cx, cy]]))[0]
-            circles.append(FenceCircle(False, float(lat), float(lon), r))
+            circles.append(FenceCircle(False, float(ll[0, 0]), float(ll[0, 1]), z.circle[2]))
         else:
-            ring = np.asarray(z.shape.exterior.coords)[:-1]
-            polygons.append(FencePolygon(False, tuple((float(a), float(b)) for a, b in frame.latlon(ring))))
+            polygons.append(FencePolygon(False, tuple((float(a), float(b)) for a, b in ll)))
     if head and not fits(head, dialect):
         items, size = fence_cost(head)
         raise FenceTooLarge(

@@ -31,11 +31,18 @@ def flight_profile(mission: Mission, limits: VehicleLimits) -> FlightProfile:
     end: EndAction = "loiter"
     end_xy = (0.0, 0.0)
 
-    def xy(lat: float, lon: float) -> tuple[float, float]:
-        e, n = frame.xy(np.array([lat]), np.array([lon]))[0]
+    items = mission.flight_items
+    # every position in one projection: a mission of a few hundred items made a few hundred
+    # PROJ calls, the most of this function's time
+    placed = [k for k, it in enumerate(items) if it.command in (CMD_NAV_WAYPOINT, CMD_NAV_LAND)]
+    at = dict(zip(placed, range(len(placed)), strict=True))
+    enu = frame.xy(np.array([items[k].x for k in placed]), np.array([items[k].y for k in placed]))
+
+    def xy(k: int) -> tuple[float, float]:
+        e, n = enu[at[k]]
         return float(e), float(n)
 
-    for it in mission.flight_items:
+    for k, it in enumerate(items):
         if it.command == CMD_NAV_TAKEOFF:
             takeoff_alt = alt = float(it.z)
         elif it.command == CMD_DO_CHANGE_SPEED and math.isfinite(it.param2) and it.param2 > 0:
@@ -44,13 +51,13 @@ def flight_profile(mission: Mission, limits: VehicleLimits) -> FlightProfile:
             alt = float(it.z)
             hold = float(it.param1) if math.isfinite(it.param1) else 0.0
             accept = float(it.param2) if math.isfinite(it.param2) else 0.0
-            wps.append(Waypoint(xy(it.x, it.y), max(hold, 0.0), speed, max(accept, 0.0)))
+            wps.append(Waypoint(xy(k), max(hold, 0.0), speed, max(accept, 0.0)))
         elif it.command == CMD_NAV_RETURN_TO_LAUNCH:
             end = "rtl"
             break
         elif it.command == CMD_NAV_LAND:
             end = "land"
-            end_xy = xy(it.x, it.y) if (it.x_int or it.y_int) else (wps[-1].xy if wps else (0.0, 0.0))
+            end_xy = xy(k) if (it.x_int or it.y_int) else (wps[-1].xy if wps else (0.0, 0.0))
             break
         elif it.command == CMD_NAV_LOITER_UNLIM:
             break

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point
+from shapely.geometry.base import BaseGeometry
 
 from gcs_planner.errors import SafetyError
 from gcs_planner.field.frame import Frame
@@ -43,8 +44,8 @@ def check_route(
     violations: list[str] = []
     segments = [LineString(xy[i : i + 2]) for i in range(len(xy) - 1) if not np.array_equal(xy[i], xy[i + 1])]
     min_clear = np.inf
-    for area in fld.obstacles:
-        poly = shapely.transform(area.geometry, lambda ll: frame.xy(ll[:, 1], ll[:, 0]))
+    obstacles = _projected(fld, frame)
+    for area, poly in zip(fld.obstacles, obstacles, strict=True):
         if not segments:
             break
         dist = shapely.distance(np.array(segments, dtype=object), poly)
@@ -64,8 +65,15 @@ def check_route(
         if not boundary.buffer(1e-3).covers(line):
             inside = False
             violations.append("the route leaves the boundary")
-    _check_visits(route, fld, frame, xy, violations, safety_margin_m, expected)
+    _check_visits(route, fld, frame, xy, violations, safety_margin_m, expected, obstacles)
     return SafetyReport(min_clearance_m=min_clear, inside_boundary=inside, violations=tuple(violations))
+
+
+def _projected(fld: Field, frame: Frame) -> list[BaseGeometry]:
+    """The obstacles in `frame`, all in one projection (one per obstacle was most of a short
+    route's check: a field's sorties are checked one by one against all of its obstacles)."""
+    geoms = np.array([a.geometry for a in fld.obstacles], dtype=object)
+    return list(shapely.transform(geoms, lambda ll: frame.xy(ll[:, 1], ll[:, 0]))) if len(geoms) else []
 
 
 def _check_visits(
@@ -75,7 +83,8 @@ def _check_visits(
     xy: np.ndarray,
     violations: list[str],
     margin: float,
-    expected: Collection[str] | None = None,
+    expected: Collection[str] | None,
+    obstacles: list[BaseGeometry],
 ) -> None:
     skipped = {u.name for u in route.uncoverable}
     names = sorted(v.name for v in route.visits)
@@ -88,12 +97,14 @@ def _check_visits(
         missing = sorted(set(want) - set(names))
         violations.append(f"the route does not visit every checkpoint once (missing: {', '.join(missing)})")
     by_name = {c.name: c for c in fld.checkpoints}
-    _check_skipped(route, fld, frame, by_name, violations, margin)
-    for i, v in enumerate(route.visit_at):
-        if v < 0:
-            continue
+    _check_skipped(route, frame, by_name, violations, margin, obstacles)
+    at = [(i, int(v)) for i, v in enumerate(route.visit_at) if v >= 0]
+    flown = frame.xy(
+        np.array([route.visits[v].lat for _, v in at]), np.array([route.visits[v].lon for _, v in at])
+    )
+    for (i, v), visit_xy in zip(at, flown, strict=True):
         visit = route.visits[v]
-        if np.hypot(*(frame.xy(visit.lat, visit.lon)[0] - xy[i])) > 1e-3:
+        if np.hypot(*(visit_xy - xy[i])) > 1e-3:
             violations.append(f"checkpoint {visit.name!r} is not on the route")
         cp = by_name.get(visit.name)
         if cp is not None and not visit.relocated and (cp.lat, cp.lon) != (visit.lat, visit.lon):
@@ -105,13 +116,15 @@ def _check_visits(
 
 
 def _check_skipped(
-    route: GeoRoute, fld: Field, frame: Frame, by_name: dict, violations: list[str], margin: float
+    route: GeoRoute,
+    frame: Frame,
+    by_name: dict,
+    violations: list[str],
+    margin: float,
+    obstacles: list[BaseGeometry],
 ) -> None:
     """A checkpoint left out as uncoverable must be one of the field's and lie under an obstacle or
     its margin: the planner may not drop a checkpoint it could have flown."""
-    obstacles = [
-        shapely.transform(a.geometry, lambda ll: frame.xy(ll[:, 1], ll[:, 0])) for a in fld.obstacles
-    ]
     for u in route.uncoverable:
         cp = by_name.get(u.name)
         if cp is None or (cp.lat, cp.lon) != (u.lat, u.lon):

@@ -94,12 +94,18 @@ def improve(
     priced."""
     floor = floor or _no_floor
     st = _Sorties([list(s) for s in sorties], t, budget, home, finish, floor)
+    # a checkpoint's moves depend only on its sortie and its neighbours' sorties: one whose moves
+    # all failed is not tried again until one of those sorties changes (the same moves, fewer tries)
+    failed: dict[int, tuple[int, ...]] = {}
     for _ in range(max_rounds):
         touched: set[int] = set()
         where = {c: k for k, s in enumerate(st.work) for c in s}
         for c in list(where):
-            if not st.relocate(c, where, near, touched):
-                st.swap(c, where, near, touched)
+            state = st.state_around(c, where, near)
+            if failed.get(c) == state:
+                continue
+            if not st.relocate(c, where, near, touched) and not st.swap(c, where, near, touched):
+                failed[c] = state
         if reorder is not None:
             for k in sorted(touched):
                 if k < len(st.work) and len(st.work[k]) > 2:
@@ -107,12 +113,14 @@ def improve(
                     new = st.cost(k, seq)
                     if new < st.costs[k] - EPS:
                         st.work[k], st.costs[k] = list(seq), new
+                        st.changed(k)
         if any(not s for s in st.work):
             keep_last_finish = bool(st.work[-1]) or finish == home
             work = [s for s in st.work if s]
             if not keep_last_finish:  # the last sortie emptied: the new last must reach the finish
                 work = _refit_finish(work, t, budget, home, finish)
             st = _Sorties(work, t, budget, home, finish, floor)
+            failed.clear()  # the sorties are numbered anew
         if not touched:
             break
     return st.work
@@ -126,6 +134,21 @@ class _Sorties:
         self.work, self.t, self.budget, self.home, self.finish = work, t, budget, home, finish
         self.floor = floor
         self.costs = [self.cost(k) for k in range(len(work))]
+        self._stamps = itertools.count(len(work))
+        self.stamp = list(range(len(work)))  # a new number whenever the sortie changes
+
+    def changed(self, *ks: int) -> None:
+        for k in ks:
+            self.stamp[k] = next(self._stamps)
+
+    def state_around(
+        self, c: int, where: Mapping[int, int], near: Mapping[int, Sequence[int]]
+    ) -> tuple[int, ...]:
+        """What c's moves depend on: the stamps of its sortie and of each neighbour's sortie."""
+        return (
+            self.stamp[where[c]],
+            *(self.stamp[where[nb]] if nb in where else -1 for nb in near.get(c, ())),
+        )
 
     def end_of(self, k: int) -> int:
         return self.finish if k == len(self.work) - 1 else self.home
@@ -174,6 +197,7 @@ class _Sorties:
         work[a] = work[a][:i] + work[a][i + 1 :]
         work[b] = [*work[b][:pos], c, *work[b][pos:]]
         costs[a], costs[b] = self.cost(a), self.cost(b)
+        self.changed(a, b)
         where[c] = b
         touched.update((a, b))
         return True
@@ -200,6 +224,7 @@ class _Sorties:
             if fits and new_a + new_b < costs[a] + costs[b] - EPS:
                 work[a][i], work[b][j] = nb, c
                 costs[a], costs[b] = self.cost(a), self.cost(b)
+                self.changed(a, b)
                 where[c], where[nb] = b, a
                 touched.update((a, b))
                 return True

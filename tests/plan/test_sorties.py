@@ -8,12 +8,12 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from sortiekit import matrix_time, random_times
 
 from gcs_planner.errors import PlanningError
-from gcs_planner.plan.sorties import improve, sortie_cost, split_tour, too_long
+from gcs_planner.plan.sorties import _Sorties, improve, sortie_cost, split_tour, too_long
 
 
 def brute_split(tour: list[int], t, budget: float, home: int, finish: int) -> float:
@@ -179,3 +179,87 @@ def test_a_floor_changes_which_legs_are_priced_not_the_sorties(
     bounded = improve(parts, counted("with"), budget, near, exact_reorder(t), floor=lambda a, b: k * t(a, b))
     assert bounded == plain
     assert priced["with"] <= priced["without"]
+
+
+def improving_move(parts: list[list[int]], t, budget: float, near: dict[int, list[int]]) -> str | None:
+    """A relocation of a checkpoint next to one of its `near` neighbours in another sortie, or a
+    swap with such a neighbour, that lowers the total within the budget: the moves improve makes,
+    each tried by pricing the two sorties whole (closed sorties)."""
+    where = {c: k for k, s in enumerate(parts) for c in s}
+    cost = [sortie_cost(s, t, 0, 0) for s in parts]
+    for c, nbs in near.items():
+        a = where[c]
+        i = parts[a].index(c)
+        for nb in nbs:
+            b = where[nb]
+            if b == a:
+                continue
+            j = parts[b].index(nb)
+            rest = parts[a][:i] + parts[a][i + 1 :]
+            for pos in (j, j + 1):
+                moved = [*parts[b][:pos], c, *parts[b][pos:]]
+                new_a, new_b = sortie_cost(rest, t, 0, 0), sortie_cost(moved, t, 0, 0)
+                if new_b <= budget + 1e-9 and new_a + new_b < cost[a] + cost[b] - 1e-6:
+                    return f"move {c} into sortie {b} at {pos}"
+            sa, sb = list(parts[a]), list(parts[b])
+            sa[i], sb[j] = nb, c
+            new_a, new_b = sortie_cost(sa, t, 0, 0), sortie_cost(sb, t, 0, 0)
+            if max(new_a, new_b) <= budget + 1e-9 and new_a + new_b < cost[a] + cost[b] - 1e-6:
+                return f"swap {c} and {nb}"
+    return None
+
+
+def plane_instance(n: int, seed: int, slack: float):
+    """Points in the plane, 3 neighbours each (a move changes sorties a checkpoint only
+    neighbours) and a tight budget (several sorties); a cheap re-order sweeping round home."""
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(-500.0, 500.0, (n + 1, 2))
+    m = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) / 5.0 + 3.0
+    np.fill_diagonal(m, 0.0)
+    t = matrix_time(m)
+    tour = [int(c) for c in rng.permutation(np.arange(1, n + 1))]
+    tightest = max(t(0, c) + t(c, 0) for c in tour)
+    budget = tightest + slack * (sortie_cost(tour, t, 0, 0) - tightest) + 1.0
+    near = {c: sorted((d for d in tour if d != c), key=lambda d: m[c, d])[:3] for c in tour}
+    angle = np.arctan2(xy[:, 1], xy[:, 0])
+
+    def sweep(seq: list[int], _end: int) -> list[int]:
+        return sorted(seq, key=lambda c: angle[c])
+
+    return t, split_tour(tour, t, budget), budget, near, sweep
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(6, 16), st.integers(0, 2**31 - 1), st.floats(0.0, 0.3), st.booleans())
+def test_the_moves_end_where_no_relocation_or_swap_gains(
+    n: int, seed: int, slack: float, reordered: bool
+) -> None:
+    """Run to the end, the moves leave no gaining relocation or swap (each tried by pricing its
+    sorties whole): a checkpoint improve passes over as already tried must really have none."""
+    t, parts, budget, near, sweep = plane_instance(n, seed, slack)
+    got = improve(parts, t, budget, near, sweep if reordered else None, max_rounds=10_000)
+    assert sorted(c for s in got for c in s) == sorted(c for s in parts for c in s)
+    assert improving_move(got, t, budget, near) is None
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(6, 16), st.integers(0, 2**31 - 1), st.floats(0.0, 0.3), st.booleans())
+# found by search with the memory broken on purpose, one case each: a swap not marking its two
+# sorties changed, the checkpoint's own sortie left out of its state, a kept re-order not marking
+# its sortie, the memory kept when an emptied sortie renumbers the rest
+@example(20, 67, 0.15, False)
+@example(16, 34, 0.3, True)
+@example(8, 3, 0.3, True)
+@example(20, 42, 0.02, False)
+def test_passing_over_tried_checkpoints_makes_the_same_sorties_as_trying_all(
+    n: int, seed: int, slack: float, reordered: bool
+) -> None:
+    """The memory of failed checkpoints only saves work: with it made to forget everything (each
+    state unlike any other), the moves and the sorties are the same."""
+    t, parts, budget, near, sweep = plane_instance(n, seed, slack)
+    reorder = sweep if reordered else None
+    remembered = improve(parts, t, budget, near, reorder)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_Sorties, "state_around", lambda *_args: object())
+        forgetful = improve(parts, t, budget, near, reorder)
+    assert remembered == forgetful

@@ -152,6 +152,9 @@ TIMEOUT = (
     "drive every timeout through timeout_s"
 )
 FLOAT_EDGE = "< / <= (or > / >=) differ only where a float distance equals the limit exactly"
+SAME_LENGTH = (
+    "the two sequences zipped are one projection of the other, one row each: zip's length check never fires"
+)
 SWAP_HINT = (
     "reached only out of range: a latitude within [-90, 90] means a longitude past 180, so "
     "`and abs(lon) <= 90` is false whatever the latitude test says at or below 90"
@@ -160,7 +163,9 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (SAFETY, "if dist[k] <= 0.0", "LtE_Eq"): "a distance is never negative: <= 0 and == 0 are one test",
     (SAFETY, "elif dist[k] < safety_margin_m - MARGIN_TOLERANCE_M", "Lt_LtE"): FLOAT_EDGE,
     (SAFETY, "<= margin + MARGIN_TOLERANCE_M for o in obstacles", "LtE_Lt"): FLOAT_EDGE,
-    (SAFETY, "[0] - xy[i])) > 1e-3", "Gt_GtE"): FLOAT_EDGE,
+    (SAFETY, "(visit_xy - xy[i])) > 1e-3", "Gt_GtE"): FLOAT_EDGE,
+    (SAFETY, "zip(fld.obstacles, obstacles, strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
+    (SAFETY, "zip(at, flown, strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
     (SAFETY, "line = LineString(xy) if len(xy) > 1", "Gt_"): "a GeoRoute path has two vertices at least "
     "(start and finish): the Point branch never runs (> 2 is killed by the two-vertex test)",
     (SAFETY, "Point(xy[0])", "NumberReplacer"): "the Point branch never runs (path of two vertices at least)",
@@ -169,8 +174,6 @@ ARGUED: dict[tuple[str, str, str], str] = {
     "height moves every projected point by far less than a millimetre within 20 km",
     (SAFETY, "            break", "ReplaceBreakWithContinue"): "no segment: the loop body does nothing "
     "else after it, so break and continue both end it with nothing found",
-    (SAFETY, "frame.xy(visit.lat, visit.lon)[0]", "NumberReplacer"): "frame.xy of one point is one row: "
-    "[0] and [-1] are the same row",
     (SAFETY, "pt = Point(frame.xy(cp.lat, cp.lon)[0])", "NumberReplacer"): "frame.xy of one point is one "
     "row: [0] and [-1] are the same row",
     (STORED, 'dialect == "ardupilot" and w["mission_type"]', "Eq_LtE"): "of the two dialects only "
@@ -212,8 +215,13 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FENCE, "isinstance(coarse, Polygon) and coarse.buffer", "ReplaceAndWithOr"): "a polygon grown by "
     "1.05 t and simplified with tolerance t (no point moves more than t) is one polygon and holds the "
     "obstacle: both tests pass, and `or` decides the same",
-    (FENCE, "lat, lon = frame.latlon(np.array([[cx, cy]]))[0]", "NumberReplacer"): "frame.latlon of one "
-    "point is one row: [0] and [-1] are the same row",
+    (FENCE, "float(ll[0", "NumberReplacer"): "a circle's projected ring is its "
+    "centre alone, one row: [0] and [-1] are the same row",
+    (FENCE, ".reshape(-1", "NumberReplacer"): "numpy reads any negative size as the one to infer",
+    (FENCE, ".reshape(-1", "ReplaceUnaryOperator_USub_Invert"): "~1 is -2: numpy reads any negative "
+    "size as the one to infer",
+    (FENCE, "zip(zones, nearest[:, 1:6].tolist(), strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
+    (FENCE, "zip(zones, lls, strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitXor"): "8 n has bit 1 clear: 2 ^ 8 n is 2 + 8 n",
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitOr"): "8 n has bit 1 clear: 2 | 8 n is 2 + 8 n",
     (FENCE, "math.sqrt(c.area / math.pi)", "Div_FloorDiv"): "a smaller r: the zone is max(h, r) = h all "

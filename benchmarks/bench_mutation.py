@@ -164,8 +164,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (SAFETY, "elif dist[k] < safety_margin_m - MARGIN_TOLERANCE_M", "Lt_LtE"): FLOAT_EDGE,
     (SAFETY, "<= margin + MARGIN_TOLERANCE_M for o in obstacles", "LtE_Lt"): FLOAT_EDGE,
     (SAFETY, "(visit_xy - xy[i])) > 1e-3", "Gt_GtE"): FLOAT_EDGE,
-    (SAFETY, "zip(fld.obstacles, obstacles, strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
-    (SAFETY, "zip(at, flown, strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
+    (SAFETY, "zip(fld.obstacles, obstacles, strict=True", "ReplaceTrueWithFalse"): SAME_LENGTH,
+    (SAFETY, "zip(at, flown, strict=True", "ReplaceTrueWithFalse"): SAME_LENGTH,
     (SAFETY, "line = LineString(xy) if len(xy) > 1", "Gt_"): "a GeoRoute path has two vertices at least "
     "(start and finish): the Point branch never runs (> 2 is killed by the two-vertex test)",
     (SAFETY, "Point(xy[0])", "NumberReplacer"): "the Point branch never runs (path of two vertices at least)",
@@ -220,8 +220,8 @@ ARGUED: dict[tuple[str, str, str], str] = {
     (FENCE, ".reshape(-1", "NumberReplacer"): "numpy reads any negative size as the one to infer",
     (FENCE, ".reshape(-1", "ReplaceUnaryOperator_USub_Invert"): "~1 is -2: numpy reads any negative "
     "size as the one to infer",
-    (FENCE, "zip(zones, nearest[:, 1:6].tolist(), strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
-    (FENCE, "zip(zones, lls, strict=", "ReplaceTrueWithFalse"): SAME_LENGTH,
+    (FENCE, "nearest[:, 1:6].tolist(), strict=True", "ReplaceTrueWithFalse"): SAME_LENGTH,
+    (FENCE, "zip(zones, lls, strict=True", "ReplaceTrueWithFalse"): SAME_LENGTH,
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitXor"): "8 n has bit 1 clear: 2 ^ 8 n is 2 + 8 n",
     (FENCE, "2 + 8 * len(z.vertices)", "Add_BitOr"): "8 n has bit 1 clear: 2 | 8 n is 2 + 8 n",
     (FENCE, "math.sqrt(c.area / math.pi)", "Div_FloorDiv"): "a smaller r: the zone is max(h, r) = h all "

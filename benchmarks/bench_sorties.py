@@ -9,7 +9,8 @@ Sorties (25-minute batteries, 20 % reserve: 1200 s usable per sortie):
 - against an independent floor: the Held-Karp-style lower bound of plan/sortie_bound.py on any
   set of that many sorties over the same leg times (no tour of the tool's in it);
 - planning time (the route, then the sorties and their missions) against the single-tour plan
-  (the route and its one mission, as `plan` makes them) -- at most 1.5x; `--cli` also times the
+  (the route and its one mission, as `plan` makes them), each repeat's ratio and their median --
+  at most 1.5x; `--cli` also times the
   whole `gcs-plan plan` command with and without --endurance-s.
 Fleet of 4 (no endurance): makespan against the best the tool finds with no time limit (the
 route GA with 10x its stall budget and no cap) -- within 5 %.
@@ -120,30 +121,31 @@ def main() -> int:
         f"  longest sortie                      {max(sm.times_s):8.0f} s  "
         f"(<= {usable:.0f}: {met(max(sm.times_s) <= usable)})"
     )
-    ratio = (plan_s + sortie_s) / single_s
+    # each repeat's own ratio, then their median: the host is shared, and a slow spell that falls
+    # on one repeat slows both sides of its ratio (the medians of the parts mix repeats)
+    ratios = sorted((p + s) / one for p, s, one in zip(plan_runs, sortie_runs, single_runs, strict=True))
+    ratio = statistics.median(ratios)
     print(
-        f"  planning: route {plan_s:.2f} s + sorties and their missions {sortie_s:.2f} s = "
-        f"{ratio:.2f}x the single-tour plan with its mission ({single_s:.2f} s)  "
-        f"(<= 1.5x: {met(ratio <= 1.5)});"
-        f" {(plan_s + sortie_s) / plan_s:.2f}x the route alone"
+        f"  planning: route {plan_s:.2f} s + sorties and their missions {sortie_s:.2f} s against the "
+        f"single-tour plan with its mission ({single_s:.2f} s): {ratio:.2f}x, the median of the "
+        f"repeats' ratios ({', '.join(f'{r:.2f}' for r in ratios)})  (<= 1.5x: {met(ratio <= 1.5)}); "
+        f"of the parts' medians {(plan_s + sortie_s) / single_s:.2f}x"
     )
     if args.cli:
         cmd = [sys.executable, "-m", "gcs_planner", "plan", str(field), "-o"]
-        walls = []
-        for extra in (
-            [],
-            ["--endurance-s", f"{args.endurance_s:g}", "--reserve-pct", f"{args.reserve_pct:g}"],
-        ):
-            runs = []
-            for _ in range(args.repeats):
+        extra = ["--endurance-s", f"{args.endurance_s:g}", "--reserve-pct", f"{args.reserve_pct:g}"]
+        walls: tuple[list[float], list[float]] = ([], [])
+        for _ in range(args.repeats):  # the two side by side in each repeat, as above
+            for runs, more in zip(walls, ([], extra), strict=True):
                 with tempfile.TemporaryDirectory() as out:
                     t0 = time.perf_counter()
-                    subprocess.run([*cmd, out, *extra], check=True, capture_output=True)
+                    subprocess.run([*cmd, out, *more], check=True, capture_output=True)
                     runs.append(time.perf_counter() - t0)
-            walls.append(statistics.median(runs))
+        cli = sorted(b / a for a, b in zip(*walls, strict=True))
         print(
-            f"  the whole command: `gcs-plan plan` {walls[0]:.2f} s, with --endurance-s {walls[1]:.2f} s = "
-            f"{walls[1] / walls[0]:.2f}x (wall, every output written)"
+            f"  the whole command: `gcs-plan plan` {statistics.median(walls[0]):.2f} s, with --endurance-s "
+            f"{statistics.median(walls[1]):.2f} s: {statistics.median(cli):.2f}x, the median of "
+            f"({', '.join(f'{r:.2f}' for r in cli)}) (wall, every output written)"
         )
 
     t0 = time.perf_counter()

@@ -33,8 +33,11 @@ NEIGHBOURS = 8  # checkpoints a relocation or swap may move next to
 # estate 60, 150, 300 and the default (500) give the same sorties, 2.7 s -> 1.6 s; 30 gives the same
 # sorties as 60 on the estate and the generated 300-checkpoint field (7 endurances and dialects) and
 # fleets of 2-4 within 0.25 % of their makespan (one of 12 longer, two 1 s shorter), re-orders 40 %
-# faster (0.16 -> 0.10 s of the estate's sorties)
-REORDER_STALL = 30
+# faster (0.16 -> 0.10 s of the estate's sorties); 20 gives the same sorties as 30 (the estate and
+# the 300-checkpoint field, both dialects, 600-2400 s endurance) and the same makespans of fleets of
+# 2 and 3 (two non-critical vehicles of the 12 within 1.7 s); 15 moves two makespans by 0.8 s and
+# 3.6 s
+REORDER_STALL = 20
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,6 +9,7 @@ an unknown name) imports every group, listed in this order. `from gcs_planner.cl
 
 from __future__ import annotations
 
+import gc
 import importlib
 import sys
 from typing import Any, NoReturn
@@ -42,7 +43,16 @@ def stopped_while_loading(exc: KeyboardInterrupt) -> NoReturn:
     sys.exit(_app.Terminated.exit_code if term else 130)
 
 
+# A command allocates a few million objects and keeps most of them (the imports alone several
+# hundred thousand), so at Python's default threshold of 700 new objects the collector runs about 390
+# times in `plan missions/estate.geojson --endurance-s 1500`, 0.3-0.6 s of its 3-5 s (mostly the
+# few full collections, each walking every object kept); at 50 000, 4 times and 0.1 s, the same
+# peak memory. A process setting: the command's, not the library's.
+GC_THRESHOLD = 50_000
+
+
 def main() -> None:
+    gc.set_threshold(GC_THRESHOLD, *gc.get_threshold()[1:])
     _app.handle_sigterm()
     try:
         register(sys.argv[1:])

@@ -246,20 +246,32 @@ def _waypoints_time(start: XY, wps: tuple[Waypoint, ...], rest_after: XY | None,
     return total
 
 
-def _ardupilot(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
+def _ardupilot_dyn(lim: VehicleLimits) -> _Dyn:
     g = lim.get
     v_wp, a, j = g("WPNAV_SPEED") / 100.0, g("WPNAV_ACCEL") / 100.0, g("WPNAV_JERK")
-    v_up = g("WPNAV_SPEED_UP") / 100.0
-    v_dn = (g("LAND_SPEED_HIGH") or g("WPNAV_SPEED_DN")) / 100.0
-    v_land, alt_low = g("LAND_SPEED") / 100.0, g("LAND_ALT_LOW") / 100.0
-    wps = tuple(Waypoint(w.xy, math.trunc(w.hold_s), w.speed_m_s, w.accept_m) for w in p.waypoints)
 
     def corner(turn: float, _next: float, _r: float, _v: float) -> tuple[float, bool]:
         return _interp(ARDU_CORNERS, turn), False
 
-    dyn = _Dyn(
+    return _Dyn(
         a, j, v_wp, corner, lambda vp, u, v: (vp - u) / (2 * a), ARDU_STOP_DWELL_S, ARDU_SHORT_LEG_KAPPA
     )
+
+
+def _ardupilot_hold(w: Waypoint) -> Waypoint:
+    """ArduCopter keeps whole seconds of hold."""
+    return Waypoint(w.xy, math.trunc(w.hold_s), w.speed_m_s, w.accept_m)
+
+
+def _ardupilot(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
+    g = lim.get
+    a, j = g("WPNAV_ACCEL") / 100.0, g("WPNAV_JERK")
+    v_up = g("WPNAV_SPEED_UP") / 100.0
+    v_dn = (g("LAND_SPEED_HIGH") or g("WPNAV_SPEED_DN")) / 100.0
+    v_land, alt_low = g("LAND_SPEED") / 100.0, g("LAND_ALT_LOW") / 100.0
+    wps = tuple(map(_ardupilot_hold, p.waypoints))
+    dyn = _ardupilot_dyn(lim)
+    v_wp = dyn.v_cap
     rest = (0.0, 0.0) if p.end == "rtl" else p.end_xy
     t_takeoff = ARDU_TAKEOFF_EXTRA_S + p.takeoff_alt_m / v_up
     t_wps = _waypoints_time((0.0, 0.0), wps, rest, dyn)
@@ -285,7 +297,7 @@ def _ardupilot(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
     return FlightTime(total, total - ARDU_ARM_TO_LIFTOFF_S - ARDU_GROUND_S, phases)
 
 
-def _px4(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
+def _px4_dyn(lim: VehicleLimits) -> _Dyn:
     g = lim.get
     a, j = g("MPC_ACC_HOR"), g("MPC_JERK_AUTO")
     v_cap = min(g("MPC_XY_VEL_MAX"), PX4_V_CAP)
@@ -300,6 +312,16 @@ def _px4(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
         v_stop = 0.5 * (-b + math.sqrt(b * b + 8 * a * next_leg)) if math.isfinite(next_leg) else math.inf
         return min(v, v_turn, v_stop), v_stop < min(v, v_turn)
 
+    def side(vp: float, u: float, v: float) -> float:
+        return PX4_CORNER_TIME_S / 2 * max(0.0, vp - u) / v if v > 0 else 0.0
+
+    return _Dyn(a, j, v_cap, corner, side, PX4_STOP_DWELL_S, None, PX4_CREEP_S)
+
+
+def _px4(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
+    g = lim.get
+    dyn = _px4_dyn(lim)
+    a, j, v_cap = dyn.a, dyn.j, dyn.v_cap
     merged: list[Waypoint] = []  # hold-0 waypoints inside the previous one's acceptance radius
     prev: XY = (0.0, 0.0)
     for w in p.waypoints:
@@ -310,11 +332,6 @@ def _px4(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
             merged.append(w)
         prev = w.xy
     wps = tuple(merged)
-
-    def side(vp: float, u: float, v: float) -> float:
-        return PX4_CORNER_TIME_S / 2 * max(0.0, vp - u) / v if v > 0 else 0.0
-
-    dyn = _Dyn(a, j, v_cap, corner, side, PX4_STOP_DWELL_S, None, PX4_CREEP_S)
     t_takeoff = PX4_TAKEOFF_EXTRA_S + p.takeoff_alt_m / g("MPC_Z_V_AUTO_UP")
     rest = (0.0, 0.0) if p.end == "rtl" else p.end_xy
     t_wps = _waypoints_time((0.0, 0.0), wps, rest, dyn)
@@ -347,6 +364,18 @@ def _px4(p: FlightProfile, lim: VehicleLimits) -> FlightTime:
     total = t_takeoff + t_wps + t_end + ground
     phases = {"takeoff": t_takeoff, "waypoints": t_wps, "end": t_end, "ground": ground}
     return FlightTime(total, total - PX4_ARM_TO_LIFTOFF_S - ground, phases)
+
+
+def stop_leg_s(start: XY, end: Waypoint, limits: VehicleLimits) -> float | None:
+    """From a full stop at `start` straight to `end` and its hold, as the model flies that piece of
+    any mission where both are full stops: what a sortie's leg between two checkpoints with nothing
+    in between costs, without pricing a mission around it. None where `end`'s hold is no full stop
+    (0, or under a second on ArduCopter): then the waypoints either side are one another's corners."""
+    if limits.dialect == "ardupilot":
+        end, dyn = _ardupilot_hold(end), _ardupilot_dyn(limits)
+    else:
+        dyn = _px4_dyn(limits)
+    return _waypoints_time(start, (end,), None, dyn) if end.hold_s > 0 else None
 
 
 def estimate(profile: FlightProfile, limits: VehicleLimits) -> FlightTime:

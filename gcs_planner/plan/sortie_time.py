@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 
 from gcs_planner.path.legs import Legs
-from gcs_planner.plan.flight_time import FlightProfile, VehicleLimits, Waypoint, estimate
+from gcs_planner.plan.flight_time import FlightProfile, VehicleLimits, Waypoint, estimate, stop_leg_s
 
 SortieEnd = Literal["rtl", "land"]
 
@@ -131,6 +131,10 @@ class SortieTimes:
             raise ValueError(f"no sortie leg between home nodes {a} and {b}")
         head = [self._wp(self.legs.points[a], True)]
         path = self.legs.path(a, b)
+        if b >= self.first and len(path) == 2:  # most legs: priced as the piece they are
+            piece = stop_leg_s(head[0].xy, self._wp(path[-1], True), self.rule.limits)
+            if piece is not None:
+                return piece
         if b >= self.first:
             wps = head + [self._wp(p, False) for p in path[1:-1]] + [self._wp(path[-1], True)]
             return self._time(wps, "land", path[-1]) - self._stop_at(a)

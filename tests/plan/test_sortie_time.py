@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs_planner.plan.flight_time import FlightProfile, VehicleLimits, Waypoint, estimate
+from gcs_planner.plan.flight_time import FlightProfile, VehicleLimits, Waypoint, estimate, stop_leg_s
 from gcs_planner.plan.sortie_time import SortieTimes, StopRule
 
 
@@ -120,3 +120,31 @@ def test_the_floor_is_never_above_a_leg(
         if max(a, b) < first:
             continue
         assert times.floor(a, b) <= times(a, b) + 1e-9, (a, b)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from(["px4", "ardupilot"]),
+    st.floats(-300, 300),
+    st.floats(-300, 300),
+    st.floats(0.5, 400),
+    st.floats(0, 6.28),
+    st.sampled_from([0.0, 0.5, 1.0, 2.5]),
+    st.floats(2.0, 12.0),
+)
+def test_a_straight_leg_is_the_piece_the_model_adds_for_it(
+    dialect: str, x: float, y: float, length: float, heading: float, hold: float, speed: float
+) -> None:
+    """`stop_leg_s` against the model itself: a mission to A, and the same going on to B, differ
+    by it whenever both are full stops; where the hold makes them none (0; under a second on
+    ArduCopter, which keeps whole seconds) there is no such piece and it says so."""
+    limits = VehicleLimits(dialect)  # type: ignore[arg-type]
+    a = Waypoint((x, y), hold, speed, 0.0)
+    b = Waypoint((x + length * np.cos(heading), y + length * np.sin(heading)), hold, speed, 0.0)
+    piece = stop_leg_s(a.xy, b, limits)
+    if hold == 0.0 or (dialect == "ardupilot" and hold < 1.0):
+        assert piece is None
+        return
+    on = estimate(FlightProfile(30.0, 30.0, (a, b), "land", b.xy), limits).total_s
+    there = estimate(FlightProfile(30.0, 30.0, (a,), "land", a.xy), limits).total_s
+    assert piece == pytest.approx(on - there, rel=1e-9, abs=1e-9)

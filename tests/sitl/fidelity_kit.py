@@ -20,6 +20,7 @@ from typing import Any
 
 from mavclient import FENCE, MISSION, RALLY, Client, Item
 from ports import LineReader
+from pymavlink.dialects.v20 import ardupilotmega as mav
 from realsitlkit import SIH_STARVED
 
 from sitl import real
@@ -256,6 +257,25 @@ def on_both(pair: tuple[Side, Side], fn: Callable[[Side], Any]) -> tuple[Any, An
     with ThreadPoolExecutor(2) as pool:
         futures = [pool.submit(fn, side) for side in pair]
         return futures[0].result(), futures[1].result()
+
+
+#: What a vehicle answers when this raw client's transfer broke down rather than to what it was
+#: sent. ArduCopter re-requests an item after 1 s of its own time (0.1 s of ours at speed-up 10);
+#: an item this client, late, sends twice then arrives out of sequence and gets MISSION_ACK
+#: INVALID_SEQUENCE, which ends the client's upload though not ArduCopter's: it cancels 8 s of its
+#: time later ("Mission upload timeout"). Seen in full runs on the shared host, never alone.
+TRANSFER_BROKEN = (mav.MAV_MISSION_INVALID_SEQUENCE, mav.MAV_MISSION_OPERATION_CANCELLED)
+
+
+def on_both_transfer(
+    pair: tuple[Side, Side], fn: Callable[[Side], Any], results: Callable[[Any], tuple[int | None, ...]]
+) -> tuple[Any, Any]:
+    """on_both, asked once more when either side says the transfer itself broke down. A vehicle
+    that gives that answer by design gives it again, so the comparison still sees it."""
+    out = on_both(pair, fn)
+    if any(r in TRANSFER_BROKEN for side in out for r in results(side)):
+        out = on_both(pair, fn)
+    return out
 
 
 def until(pred: Callable[[], bool], wall_s: float, step_s: float = 0.05) -> bool:

@@ -29,6 +29,7 @@ from fidelity_kit import (
     export,
     normal_texts,
     on_both,
+    on_both_transfer,
     quiet,
     real_side,
     short_mission,
@@ -351,12 +352,9 @@ def test_export_read_back_identical(pair: tuple[Side, Side], variant: str) -> No
         side.client.settle()
         return res, requests, normal_texts(side.client.texts(i)), downloaded
 
-    (r_res, r_req, r_txt, r_items), (s_res, s_req, s_txt, s_items) = on_both(pair, ask)
-    if r_res in (mav.MAV_MISSION_INVALID_SEQUENCE, mav.MAV_MISSION_OPERATION_CANCELLED):
-        # The real ArduCopter, starved of CPU beside the rest of the suite, mis-sequenced this raw
-        # client's transfer (twice in full runs, never alone): the transfer is not what this test
-        # compares, so both vehicles are asked once more, like for like.
-        (r_res, r_req, r_txt, r_items), (s_res, s_req, s_txt, s_items) = on_both(pair, ask)
+    (r_res, r_req, r_txt, r_items), (s_res, s_req, s_txt, s_items) = on_both_transfer(
+        pair, ask, lambda out: out[:1]
+    )
     assert r_res == mav.MAV_MISSION_ACCEPTED
     assert (s_res, s_req, s_txt) == (r_res, r_req, r_txt)
     _same_items(pair, r_items, s_items)
@@ -375,7 +373,9 @@ def test_float_protocol_read_back(pair: tuple[Side, Side]) -> None:
         side.client.settle()
         return res, requests, normal_texts(side.client.texts(i)), downloaded
 
-    (r_res, r_req, r_txt, r_items), (s_res, s_req, s_txt, s_items) = on_both(pair, ask)
+    (r_res, r_req, r_txt, r_items), (s_res, s_req, s_txt, s_items) = on_both_transfer(
+        pair, ask, lambda out: out[:1]
+    )
     assert (s_res, s_req, s_txt) == (r_res, r_req, r_txt)
     _same_items(pair, r_items, s_items)
 
@@ -433,14 +433,16 @@ def test_upload_refusals(pair: tuple[Side, Side], case: str) -> None:
     baseline = export(kind, "default" if mtype == MISSION else "fence")
 
     def ask(side: Side) -> tuple[Any, ...]:
-        assert side.client.upload(baseline, mtype)[0] == mav.MAV_MISSION_ACCEPTED
+        base_res, _ = side.client.upload(baseline, mtype)
         side.client.settle()  # its "Flight plan received" / "Fence Indexed OK" may follow the ACK
         i = side.client.mark()
         res, _ = side.client.upload(items, mtype)
         side.client.settle()
-        return res, normal_texts(side.client.texts(i)), side.client.download(mtype)
+        return base_res, res, normal_texts(side.client.texts(i)), side.client.download(mtype)
 
-    (r_res, r_txt, r_items), (s_res, s_txt, s_items) = on_both(pair, ask)
+    real, sim = on_both_transfer(pair, ask, lambda out: out[:2])
+    assert real[0] == sim[0] == mav.MAV_MISSION_ACCEPTED  # the plan a refusal must keep
+    (_, r_res, r_txt, r_items), (_, s_res, s_txt, s_items) = real, sim
     assert (s_res, s_txt) == (r_res, r_txt)
     _same_items(pair, r_items, s_items)
 

@@ -216,6 +216,12 @@ class ArduCopter(Personality):
     def request_int(self, int_mode: bool) -> bool:
         return False  # always MISSION_REQUEST, whatever the ground station answers with
 
+    def out_of_sequence_ack(self) -> int | None:
+        """MissionItemProtocol::handle_mission_item answers an item it did not ask for with
+        INVALID_SEQUENCE and keeps the upload: its next request is the periodic re-send (seen on
+        the real SITL; a ground station that takes the ACK as the end leaves it to time out)."""
+        return M.MAV_MISSION_INVALID_SEQUENCE
+
     def item_texts(self, msg_type: str, mission_type: int) -> tuple[str, ...]:
         """Warned once per link (ArduPilot's GCS_MAVLINK keeps a flag)."""
         if msg_type == "MISSION_ITEM" and mission_type == MISSION and not self._warned_item:

@@ -313,7 +313,11 @@ class MissionProtocol:
         self.int_mode = msg.get_type() == "MISSION_ITEM_INT"
         expected = up.first + len(up.items)
         if msg.seq != expected:
-            self._request(up, now)  # out of sequence: ignore it and ask again for the one we need
+            result = self.p.out_of_sequence_ack()
+            if result is None:
+                self._request(up, now)  # ignore it and ask again for the one we need
+            else:
+                self._ack(partner, result, mtype)  # the upload goes on: tick() asks again
             return
         for text in self.p.item_texts(msg.get_type(), mtype):
             self.say(mavlink.MAV_SEVERITY_WARNING, text)

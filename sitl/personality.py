@@ -190,6 +190,11 @@ class Personality:
         """Refuse an upload at this item (before it is stored)."""
         return None
 
+    def out_of_sequence_ack(self) -> int | None:
+        """The MISSION_ACK result for an upload item other than the one requested, the upload
+        going on (None: the item is ignored and the request sent again at once)."""
+        return None
+
     def check_upload(self, mission_type: int, items: list[MissionItem]) -> Rejection | None:
         """Refuse a completed upload as a whole (fence layout, storage size)."""
         return None

@@ -348,6 +348,38 @@ class Client:
                 self._send_item(items[m.seq], use_int)
         return None, requests
 
+    def upload_answering(
+        self, items: list[Item], mission_type: int, instead: dict[int, int], timeout: float = 30.0
+    ) -> list[int]:
+        """Every MISSION_ACK result of an upload whose request for seq k is answered, once, with
+        item instead[k]; the upload is over once an ACK is followed by 1.5 s without a request."""
+        t, sent_instead = mission_type, set()
+        i = self.mark()
+        self.mav.mission_count_send(self.sysid, 1, len(items), t)
+        acks: list[int] = []
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            m, i = self.wait_i(
+                ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"),
+                1.5,
+                lambda m: getattr(m, "mission_type", 0) == t,
+                since=i,
+            )
+            if m is None:
+                if acks:
+                    break
+                continue
+            if m.get_type() == "MISSION_ACK":
+                acks.append(m.type)
+                continue
+            seq = m.seq
+            if seq in instead and seq not in sent_instead:
+                sent_instead.add(seq)
+                seq = instead[seq]
+            if seq < len(items):
+                self._send_item(items[seq], True)
+        return acks
+
     def _send_item(self, it: Item, use_int: bool) -> None:
         args = (it.param1, it.param2, it.param3, it.param4)
         if use_int:

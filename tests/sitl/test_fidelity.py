@@ -360,6 +360,27 @@ def test_export_read_back_identical(pair: tuple[Side, Side], variant: str) -> No
     _same_items(pair, r_items, s_items)
 
 
+@pytest.mark.parametrize("sent", [1, 3], ids=["again", "ahead"])
+def test_an_item_out_of_sequence(pair: tuple[Side, Side], sent: int) -> None:
+    """Item 2 asked for, item `sent` answered (a late ground station's duplicate, or one ahead):
+    ArduCopter says INVALID_SEQUENCE and goes on asking, PX4 asks again without a word; the same
+    ACKs, texts and stored plan on both."""
+    _ready_for_missions(pair)
+    items = export(pair[0].kind, "default")
+
+    def ask(side: Side) -> tuple[Any, ...]:
+        i = side.client.mark()
+        acks = side.client.upload_answering(items, MISSION, {2: sent})
+        side.client.settle()
+        return acks, normal_texts(side.client.texts(i)), side.client.download(MISSION)
+
+    (r_acks, r_txt, r_items), (s_acks, s_txt, s_items) = on_both(pair, ask)
+    # A late answer to a re-request can add an INVALID_SEQUENCE: which results, not how many.
+    assert (sorted(set(s_acks)), s_acks[-1:], s_txt) == (sorted(set(r_acks)), r_acks[-1:], r_txt)
+    assert r_acks[-1:] == [mav.MAV_MISSION_ACCEPTED]
+    _same_items(pair, r_items, s_items)
+
+
 def test_float_protocol_read_back(pair: tuple[Side, Side]) -> None:
     """MISSION_ITEM (float) up and MISSION_REQUEST down: the same requests, items and warnings
     (ArduCopter computes float coordinates in single precision)."""

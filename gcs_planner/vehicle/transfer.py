@@ -114,7 +114,11 @@ def _result_name(exc: BaseException) -> str:
     return getattr(res, "name", str(exc) or type(exc).__name__)
 
 
-TRANSIENT = ("TIMEOUT", "timed out", "PROTOCOL_ERROR", "BUSY")
+#: Failures of the link, not refusals of the plan. INVALID_SEQUENCE: ArduCopter re-requests an
+#: item after 1 s; when its request crosses our answer on a slow link, MAVSDK sends that item again
+#: and ArduCopter answers the duplicate with INVALID_SEQUENCE (seen on the real SITL), which ends
+#: MAVSDK's upload. A new upload starts again from MISSION_COUNT, which ArduCopter allows.
+TRANSIENT = ("TIMEOUT", "timed out", "PROTOCOL_ERROR", "BUSY", "INVALID_SEQUENCE")
 FENCE_FULL = ("TOO_MANY_MISSION_ITEMS", "NO_SPACE")
 STEP_ATTEMPTS = 4  # tries of one transfer step on a transient failure (lossy link)
 

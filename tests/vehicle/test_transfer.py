@@ -146,6 +146,17 @@ def test_a_transient_step_failure_repeats_the_step() -> None:
     assert v.mission.calls.count("upload_mission") == 1  # only the failing step repeated
 
 
+def test_an_invalid_sequence_repeats_the_step() -> None:
+    """ArduCopter's answer to a duplicate item on a slow link: the upload is repeated, not given up."""
+    v = FakeVehicle("ardupilot")
+    v.mission.fail["upload_mission"] = "INVALID_SEQUENCE"
+    v.mission.fail_times["upload_mission"] = 1
+    log: list[str] = []
+    ver = run(upload_and_verify(v, mission("ardupilot"), log.append))  # type: ignore[arg-type]
+    assert ver.ok and v.mission.calls.count("upload_mission") == 2
+    assert "warning: uploading the mission: INVALID_SEQUENCE; retrying this step (2/4)" in log
+
+
 def test_a_step_that_keeps_failing_repeats_the_whole_transfer_three_times() -> None:
     v = FakeVehicle("ardupilot")
     v.mission.fail["download_mission"] = "BUSY"

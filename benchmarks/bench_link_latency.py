@@ -84,7 +84,7 @@ def main() -> int:
     if why is not None:
         print(f"skipped: {why}")
         return 2
-    print(f"ArduCopter SITL at speed-up {args.speedup:g}; {FIELD.name}: 12 mission items, 28 fence items")
+    print(f"ArduCopter SITL at speed-up {args.speedup:g}; {FIELD.name}, upload and read-back")
     print(f"{'one-way s':>9} {'RTT s':>6} {'exit':>4} {'repeats':>7} {'wall s':>6}  outcome")
     with tempfile.TemporaryDirectory() as tmp:
         for delay in (float(d) for d in args.delays_s.split(",")):

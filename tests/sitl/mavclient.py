@@ -328,12 +328,7 @@ class Client:
         deadline = time.monotonic() + timeout
         last = time.monotonic()
         while time.monotonic() < deadline:
-            m, i = self.wait_i(
-                ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"),
-                1.5,
-                lambda m: getattr(m, "mission_type", 0) == t,
-                since=i,
-            )
+            m, i = self._next_answer(t, i)
             if m is None:
                 if time.monotonic() - last > 4.0:
                     self.mav.mission_count_send(self.sysid, 1, len(items), t)
@@ -359,12 +354,7 @@ class Client:
         acks: list[int] = []
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            m, i = self.wait_i(
-                ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"),
-                1.5,
-                lambda m: getattr(m, "mission_type", 0) == t,
-                since=i,
-            )
+            m, i = self._next_answer(t, i)
             if m is None:
                 if acks:
                     break
@@ -379,6 +369,15 @@ class Client:
             if seq < len(items):
                 self._send_item(items[seq], True)
         return acks
+
+    def _next_answer(self, mission_type: int, since: int) -> tuple[Any, int]:
+        """The vehicle's next request or ACK of an upload of this type, within 1.5 s (None)."""
+        return self.wait_i(
+            ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"),
+            1.5,
+            lambda m: getattr(m, "mission_type", 0) == mission_type,
+            since=since,
+        )
 
     def _send_item(self, it: Item, use_int: bool) -> None:
         args = (it.param1, it.param2, it.param3, it.param4)

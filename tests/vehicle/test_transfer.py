@@ -133,28 +133,28 @@ def test_ctrl_c_during_the_upload_clears_and_commands_no_mode(dialect: str) -> N
 # -- retries, messages and the rally clear ------------------------------------------------------
 
 
-def test_a_transient_step_failure_repeats_the_step() -> None:
-    v = FakeVehicle("px4")
-    v.mission.fail["upload_geofence"] = "TIMEOUT"
-    v.mission.fail_times["upload_geofence"] = 3
+@pytest.mark.parametrize(
+    ("kind", "step", "what", "failure", "times"),
+    [
+        ("px4", "upload_geofence", "geofence", "TIMEOUT", 3),
+        # ArduCopter's answer to a duplicate item on a slow link: repeated, not given up
+        ("ardupilot", "upload_mission", "mission", "INVALID_SEQUENCE", 1),
+    ],
+)
+def test_a_transient_step_failure_repeats_the_step(
+    kind: str, step: str, what: str, failure: str, times: int
+) -> None:
+    v = FakeVehicle(kind)
+    v.mission.fail[step] = failure
+    v.mission.fail_times[step] = times
     log: list[str] = []
-    ver = run(upload_and_verify(v, mission("px4"), log.append))  # type: ignore[arg-type]
-    assert ver.ok and v.mission.calls.count("upload_geofence") == 4
+    ver = run(upload_and_verify(v, mission(kind), log.append))  # type: ignore[arg-type]
+    assert ver.ok and v.mission.calls.count(step) == times + 1
     assert [ln for ln in log if ln.startswith("warning")] == [
-        f"warning: uploading the geofence: TIMEOUT; retrying this step ({k}/4)" for k in (2, 3, 4)
+        f"warning: uploading the {what}: {failure}; retrying this step ({k}/4)" for k in range(2, times + 2)
     ]
-    assert v.mission.calls.count("upload_mission") == 1  # only the failing step repeated
-
-
-def test_an_invalid_sequence_repeats_the_step() -> None:
-    """ArduCopter's answer to a duplicate item on a slow link: the upload is repeated, not given up."""
-    v = FakeVehicle("ardupilot")
-    v.mission.fail["upload_mission"] = "INVALID_SEQUENCE"
-    v.mission.fail_times["upload_mission"] = 1
-    log: list[str] = []
-    ver = run(upload_and_verify(v, mission("ardupilot"), log.append))  # type: ignore[arg-type]
-    assert ver.ok and v.mission.calls.count("upload_mission") == 2
-    assert "warning: uploading the mission: INVALID_SEQUENCE; retrying this step (2/4)" in log
+    other = "upload_mission" if step == "upload_geofence" else "upload_geofence"
+    assert v.mission.calls.count(other) == 1  # only the failing step repeated
 
 
 def test_a_step_that_keeps_failing_repeats_the_whole_transfer_three_times() -> None:
